@@ -1,0 +1,473 @@
+"""The one immutable configuration of myotact, loaded from TOML and validated on load.
+
+A :class:`Config` is a frozen tree of frozen section dataclasses. Each key is declared once with
+:func:`key`: its default, unit, meaning and allowed range. From these declarations come the
+loader's validation (a value out of range is a :class:`ConfigError` naming the key, the value
+and the allowed range), ``myotact config`` (every key printed with its unit and meaning) and
+:meth:`Config.to_toml`.
+
+    cfg = Config.load("lab.toml")          # or Config.default()
+    cfg.reflex.p_grasp_v
+    cfg2 = cfg.replace(reflex={"k_per_v": 1.5})   # a new, validated Config
+
+Sections other packages add (bench, participants, study, runtime) live here too, so that the
+whole configuration of a run is one object that a recording can store as TOML.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Mapping
+
+__all__ = ["Config", "ConfigError", "Condition", "StreamSpec", "key", "CONDITION_PRESETS"]
+
+
+class ConfigError(ValueError):
+    """A configuration file or value is wrong; the message names the key and what was expected."""
+
+
+def key(default: Any, unit: str, meaning: str, *, lo: float | None = None,
+        hi: float | None = None, lo_open: bool = False, hi_open: bool = False,
+        choices: tuple | None = None) -> Any:
+    """Declare a config key: its default, unit, meaning and allowed range.
+
+    ``lo``/``hi`` bound numbers (and every element of a list of numbers); ``lo_open``/``hi_open``
+    make the bound exclusive. ``choices`` restricts strings.
+    """
+    meta = dict(unit=unit, meaning=meaning, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
+                choices=choices)
+    if isinstance(default, (list, tuple)):
+        return field(default=tuple(default), metadata=meta)
+    if dataclasses.is_dataclass(default):
+        return field(default_factory=lambda d=default: d, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class StreamSpec:
+    """An LSL stream to resolve: its name and the source id it must carry."""
+
+    name: str
+    source_id: str
+
+
+# ---------------------------------------------------------------------------------------------
+# Sections of SYSTEM.md §9
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class EmgConfig:
+    envelope: bool = key(True, "-", "true: inputs are raw sEMG and the controller computes the "
+                         "envelope; false: inputs are already envelopes")
+    bandpass_hz: tuple = key((20.0, 450.0), "Hz", "band-pass edges (4th-order Butterworth)",
+                             lo=0.0, lo_open=True, hi=500.0, hi_open=True)
+    notch_hz: float = key(0.0, "Hz", "mains notch frequency; 0 = off", lo=0.0, hi=499.0)
+    lowpass_hz: float = key(5.0, "Hz", "envelope low-pass cutoff (2nd-order Butterworth)",
+                            lo=0.0, lo_open=True, hi=500.0, hi_open=True)
+
+
+@dataclass(frozen=True)
+class CalibrationConfig:
+    offset_flexor: float = key(0.0, "V", "flexor offset, added to the envelope (−mean at rest)")
+    offset_extensor: float = key(0.0, "V", "extensor offset, added to the envelope")
+    lower_flexor: float = key(0.0, "V", "flexor lower threshold (S_f = 0 at or below)")
+    upper_flexor: float = key(1.0, "V", "flexor upper threshold (S_f = 1 at or above)")
+    lower_extensor: float = key(0.0, "V", "extensor lower threshold")
+    upper_extensor: float = key(1.0, "V", "extensor upper threshold")
+
+
+@dataclass(frozen=True)
+class ContactConfig:
+    v_lo: float = key(0.5, "V", "strip voltage at s = 0 (palmar proximal end)", lo=0.0, hi=5.0)
+    v_hi: float = key(4.5, "V", "strip voltage at s = 1 (dorsal proximal end)", lo=0.0, hi=5.0)
+    threshold_v: float = key(0.25, "V", "contact detected at or above this voltage",
+                             lo=0.0, lo_open=True, hi=5.0)
+    s_tip: float = key(0.5, "1", "strip coordinate of the fingertip", lo=0.0, lo_open=True,
+                       hi=1.0, hi_open=True)
+
+
+@dataclass(frozen=True)
+class PressureConfig:
+    lowpass_hz: float = key(30.0, "Hz", "low-pass of the pressure for slip detection; 0 = off",
+                            lo=0.0, hi=500.0, hi_open=True)
+
+
+@dataclass(frozen=True)
+class FeedbackConfig:
+    amplitude_a: float = key(0.5, "A", "peak tactor current A of eq. 3", lo=0.0, hi=1.0)
+    carrier_hz: float = key(250.0, "Hz", "carrier frequency without a grasp",
+                            lo=0.0, lo_open=True, hi=1000.0)
+    grasp_hz: float = key(150.0, "Hz", "carrier frequency reached during a grasp",
+                          lo=0.0, lo_open=True, hi=1000.0)
+    sweep_s: float = key(2.0, "s", "duration of the carrier sweep after grasp onset",
+                         lo=0.0, lo_open=True, hi=60.0)
+    pulse_hz: float = key(4.75, "Hz", "palmar pulsing: E(t) = |sin(2π·pulse_hz·t)|",
+                          lo=0.0, lo_open=True, hi=100.0)
+    peak_limit_a: float = key(0.5, "A", "safety clamp of the rendered current's peak",
+                              lo=0.0, lo_open=True, hi=2.0)
+    rms_limit_a: float = key(0.25, "A", "safety limit of the rendered current's running rms "
+                             "(C2 rated about 0.25 A rms at 250 Hz)", lo=0.0, lo_open=True, hi=2.0)
+    rms_window_s: float = key(1.0, "s", "window of the running rms limit", lo=0.001, hi=60.0)
+    render_hz: float = key(8000.0, "Hz", "sample rate of the synthesised tactor current",
+                           lo=1000.0, hi=192000.0)
+
+
+@dataclass(frozen=True)
+class ReflexConfig:
+    p_grasp_v: float = key(1.0, "V", "p_g: pressure at which a grasp is established",
+                           lo=0.0, lo_open=True, hi=5.0)
+    k_per_v: float = key(1.0, "1/V", "K: over-grasp gain, u_c ← u_c·exp(−K·p)", lo=0.0, hi=100.0)
+    q_fast_v_per_s: float = key(-20.0, "V/s", "q_fs: fast slip when dp/dt ≤ this (negative)",
+                                lo=-1e6, hi=0.0, hi_open=True)
+    p_slow_v: float = key(-0.3, "V", "p_ss: slow slip when p(t) − p(t − window) < this (negative)",
+                          lo=-5.0, hi=0.0, hi_open=True)
+    slow_window_s: float = key(0.5, "s", "slow-slip comparison window", lo=0.002, hi=10.0)
+    fast_pulse_s: float = key(0.060, "s", "closing pulse after a fast slip", lo=0.0, hi=1.0)
+    slow_pulse_s: float = key(0.030, "s", "closing pulse after a slow slip", lo=0.0, hi=1.0)
+    refractory_s: float = key(0.1, "s", "minimum time between two slip detections",
+                              lo=0.0, hi=10.0)
+
+
+@dataclass(frozen=True)
+class LslConfig:
+    emg: StreamSpec = key(StreamSpec("myotact.emg", "myotact-emg"), "-",
+                          "sEMG inlet (2 channels: flexor, extensor)")
+    pressure: StreamSpec = key(StreamSpec("myotact.pressure", "myotact-pressure"), "-",
+                               "pressure inlet (1 channel, V)")
+    contact: StreamSpec = key(StreamSpec("myotact.contact", "myotact-contact"), "-",
+                              "contact-location inlet (1 channel, V)")
+    stall_s: float = key(0.020, "s", "watchdog: an input silent this long stops motor and tactor",
+                         lo=0.001, hi=10.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# Sections owned by the other layers. Each layer adds its keys to its own dataclass below.
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """Keys of the MuJoCo bench (myotact.bench)."""
+
+    # --- bench keys ---
+
+
+@dataclass(frozen=True)
+class ParticipantsConfig:
+    """Keys of the simulated participants and their population model (myotact.participants)."""
+
+    # --- participants keys ---
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """Keys of the protocol, scoring and metrics (myotact.study)."""
+
+    # --- study keys ---
+
+
+@dataclass(frozen=True)
+class RuntimeConfig:
+    """Keys of the real-time runtime (myotact.runtime)."""
+
+    # --- runtime keys ---
+
+
+# ---------------------------------------------------------------------------------------------
+# Conditions (SYSTEM.md §3.7): named configurations, not branches in the code.
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Condition:
+    """What a condition switches on. Sensors are read and recorded in every condition."""
+
+    name: str
+    feedback: bool
+    reflexes: bool
+
+
+CONDITION_PRESETS: Mapping[str, Condition] = {
+    "standard": Condition("standard", feedback=False, reflexes=False),
+    "tactile": Condition("tactile", feedback=True, reflexes=True),
+}
+
+
+_SECTIONS = {
+    "emg": EmgConfig, "calibration": CalibrationConfig, "contact": ContactConfig,
+    "pressure": PressureConfig, "feedback": FeedbackConfig, "reflex": ReflexConfig,
+    "lsl": LslConfig, "bench": BenchConfig, "participants": ParticipantsConfig,
+    "study": StudyConfig, "runtime": RuntimeConfig,
+}
+
+_SECTION_TITLES = {
+    "emg": "sEMG envelope (SYSTEM.md §3.1)",
+    "calibration": "written by the calibration procedure (§3.2)",
+    "contact": "contact-location strip (§3.4)",
+    "pressure": "thumb pressure sensor (§3.4, §3.6)",
+    "feedback": "vibrotactile feedback of contact location (§3.5)",
+    "reflex": "over-grasp and anti-slip reflexes (§3.6)",
+    "lsl": "inputs of `myotact run`; a stream is taken only with its source_id (§8)",
+    "bench": "the MuJoCo bench (§4)",
+    "participants": "simulated participants (§5)",
+    "study": "protocol, scoring and metrics (§6)",
+    "runtime": "the real-time runtime (§8)",
+}
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole configuration. Immutable; build changed copies with :meth:`replace`."""
+
+    emg: EmgConfig = field(default_factory=EmgConfig)
+    calibration: CalibrationConfig = field(default_factory=CalibrationConfig)
+    contact: ContactConfig = field(default_factory=ContactConfig)
+    pressure: PressureConfig = field(default_factory=PressureConfig)
+    feedback: FeedbackConfig = field(default_factory=FeedbackConfig)
+    reflex: ReflexConfig = field(default_factory=ReflexConfig)
+    lsl: LslConfig = field(default_factory=LslConfig)
+    bench: BenchConfig = field(default_factory=BenchConfig)
+    participants: ParticipantsConfig = field(default_factory=ParticipantsConfig)
+    study: StudyConfig = field(default_factory=StudyConfig)
+    runtime: RuntimeConfig = field(default_factory=RuntimeConfig)
+
+    def __post_init__(self) -> None:
+        for name in _SECTIONS:
+            _validate_section(name, getattr(self, name))
+        _check_relations(self)
+
+    # -- construction ---------------------------------------------------------------------
+    @classmethod
+    def default(cls) -> "Config":
+        return cls()
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, source: str = "config") -> "Config":
+        """Build from a nested mapping (as parsed TOML); unknown sections or keys are errors."""
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"{source}: expected a table of sections, got {type(data).__name__}")
+        sections = {}
+        for name, table in data.items():
+            if name not in _SECTIONS:
+                raise ConfigError(f"{source}: unknown section [{name}]; known sections: "
+                                  + ", ".join(_SECTIONS))
+            if not isinstance(table, Mapping):
+                raise ConfigError(f"{source}: [{name}] must be a table")
+            sections[name] = _build_section(name, _SECTIONS[name](), table, source)
+        return cls(**sections)
+
+    @classmethod
+    def from_toml(cls, text: str, *, source: str = "<string>") -> "Config":
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"{source}: not valid TOML: {exc}") from None
+        return cls.from_dict(data, source=source)
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Config":
+        """Load a TOML file; keys not in the file keep their defaults."""
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ConfigError(f"{path}: cannot read config: {exc.strerror}") from None
+        return cls.from_toml(text, source=str(path))
+
+    def replace(self, **changes: Mapping[str, Any] | Any) -> "Config":
+        """A new Config with some keys changed: ``cfg.replace(reflex={"k_per_v": 2.0})``.
+
+        A value may also be a whole section dataclass.
+        """
+        new = {}
+        for name, change in changes.items():
+            if name not in _SECTIONS:
+                raise ConfigError(f"unknown section [{name}]")
+            if dataclasses.is_dataclass(change):
+                new[name] = change
+            else:
+                new[name] = _build_section(name, getattr(self, name), change, "replace()")
+        return dataclasses.replace(self, **new)
+
+    # -- output ---------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        out: dict[str, dict[str, Any]] = {}
+        for name in _SECTIONS:
+            sec = getattr(self, name)
+            out[name] = {f.name: _plain(getattr(sec, f.name)) for f in fields(sec)}
+        return out
+
+    def to_toml(self, *, comments: bool = True) -> str:
+        """TOML text of the whole config; with ``comments`` every key carries unit and meaning.
+
+        ``Config.from_toml(cfg.to_toml()) == cfg``.
+        """
+        lines: list[str] = []
+        for name in _SECTIONS:
+            sec = getattr(self, name)
+            flds = fields(sec)
+            if not flds:
+                continue
+            head = f"[{name}]"
+            if comments:
+                head = f"{head:<25}# {_SECTION_TITLES[name]}"
+            lines.append(head)
+            for f in flds:
+                assignment = f"{f.name} = {_toml_value(getattr(sec, f.name))}"
+                if comments:
+                    m = f.metadata
+                    rng = _range_text(m)
+                    note = f"[{m['unit']}] {m['meaning']}" + (f"; {rng}" if rng else "")
+                    assignment = f"{assignment:<24} # {note}" if len(assignment) < 24 else \
+                        f"{assignment}  # {note}"
+                lines.append(assignment)
+            lines.append("")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# helpers
+# ---------------------------------------------------------------------------------------------
+
+def _plain(v: Any) -> Any:
+    if dataclasses.is_dataclass(v):
+        return dataclasses.asdict(v)
+    if isinstance(v, tuple):
+        return list(v)
+    return v
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (tuple, list)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if dataclasses.is_dataclass(v):
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}"
+                                for k, x in dataclasses.asdict(v).items()) + " }"
+    raise TypeError(f"cannot write {v!r} as TOML")
+
+
+def _range_text(m: Mapping[str, Any]) -> str:
+    if m.get("choices"):
+        return "one of " + ", ".join(map(str, m["choices"]))
+    lo, hi = m.get("lo"), m.get("hi")
+    if lo is None and hi is None:
+        return ""
+    left = "(" if m.get("lo_open") else "["
+    right = ")" if m.get("hi_open") else "]"
+    return f"range {left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
+
+
+def _coerce(section: str, f: dataclasses.Field, value: Any, source: str) -> Any:
+    where = f"{source}: [{section}] {f.name}"
+    default = getattr(_SECTIONS[section](), f.name)
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} = {value!r}: expected true or false")
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where} = {value!r}: expected an integer")
+        return value
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where} = {value!r}: expected a number")
+        return float(value)
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} = {value!r}: expected a string")
+        return value
+    if isinstance(default, tuple):
+        if not isinstance(value, (list, tuple)) or len(value) != len(default):
+            raise ConfigError(f"{where} = {value!r}: expected a list of {len(default)} values")
+        kind = type(default[0]) if default else float
+        out = []
+        for x in value:
+            if kind is float:
+                if isinstance(x, bool) or not isinstance(x, (int, float)):
+                    raise ConfigError(f"{where} = {value!r}: expected numbers")
+                out.append(float(x))
+            else:
+                if not isinstance(x, kind):
+                    raise ConfigError(f"{where} = {value!r}: expected {kind.__name__} values")
+                out.append(x)
+        return tuple(out)
+    if isinstance(default, StreamSpec):
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{where}: expected a table {{ name = ..., source_id = ... }}")
+        unknown = set(value) - {"name", "source_id"}
+        if unknown:
+            raise ConfigError(f"{where}: unknown field(s) {sorted(unknown)}; "
+                              "expected name and source_id")
+        merged = {"name": default.name, "source_id": default.source_id, **value}
+        for k, v in merged.items():
+            if not isinstance(v, str) or not v:
+                raise ConfigError(f"{where}.{k} = {v!r}: expected a non-empty string")
+        return StreamSpec(**merged)
+    raise ConfigError(f"{where}: unsupported key type")  # pragma: no cover
+
+
+def _build_section(name: str, base: Any, table: Mapping[str, Any], source: str) -> Any:
+    known = {f.name: f for f in fields(base)}
+    values = {}
+    for k, v in table.items():
+        if k not in known:
+            raise ConfigError(f"{source}: unknown key [{name}] {k}; known keys: "
+                              + (", ".join(known) or "(none)"))
+        values[k] = _coerce(name, known[k], v, source)
+    sec = dataclasses.replace(base, **values)
+    _validate_section(name, sec, source)
+    return sec
+
+
+def _check_number(where: str, x: float, m: Mapping[str, Any]) -> None:
+    if isinstance(x, float) and not math.isfinite(x):
+        raise ConfigError(f"{where} = {x!r}: expected a finite number")
+    lo, hi = m.get("lo"), m.get("hi")
+    bad = (lo is not None and (x < lo or (m.get("lo_open") and x == lo))) or \
+          (hi is not None and (x > hi or (m.get("hi_open") and x == hi)))
+    if bad:
+        raise ConfigError(f"{where} = {x!r}: out of range, expected {_range_text(m)[6:]}")
+
+
+def _validate_section(name: str, sec: Any, source: str = "config") -> None:
+    for f in fields(sec):
+        v = getattr(sec, f.name)
+        m = f.metadata
+        where = f"{source}: [{name}] {f.name}"
+        if isinstance(v, bool):
+            continue
+        if isinstance(v, (int, float)):
+            _check_number(where, v, m)
+        elif isinstance(v, tuple):
+            for x in v:
+                if isinstance(x, (int, float)) and not isinstance(x, bool):
+                    _check_number(where, x, m)
+        elif isinstance(v, str) and m.get("choices") and v not in m["choices"]:
+            raise ConfigError(f"{where} = {v!r}: expected one of {', '.join(m['choices'])}")
+
+
+def _check_relations(cfg: Config) -> None:
+    """Rules that tie several keys together."""
+    lo, hi = cfg.emg.bandpass_hz
+    if not lo < hi:
+        raise ConfigError(f"[emg] bandpass_hz = {list(cfg.emg.bandpass_hz)}: the low edge must be "
+                          "below the high edge")
+    if not cfg.contact.v_lo < cfg.contact.v_hi:
+        raise ConfigError(f"[contact] v_lo = {cfg.contact.v_lo} must be below v_hi = "
+                          f"{cfg.contact.v_hi}")
+    if not cfg.contact.threshold_v <= cfg.contact.v_lo:
+        raise ConfigError(f"[contact] threshold_v = {cfg.contact.threshold_v} must not exceed "
+                          f"v_lo = {cfg.contact.v_lo}, or contacts near s = 0 are missed")
+    c = cfg.calibration
+    for ch in ("flexor", "extensor"):
+        lo_v, hi_v = getattr(c, f"lower_{ch}"), getattr(c, f"upper_{ch}")
+        if not hi_v > lo_v:
+            raise ConfigError(f"[calibration] upper_{ch} = {hi_v} must be above lower_{ch} = "
+                              f"{lo_v}")
