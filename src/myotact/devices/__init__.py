@@ -1,1 +1,4 @@
-"""myotact.devices"""
+"""Devices: bench, LSL hardware, replay (see base.Device)."""
+from myotact.devices.base import Device
+
+__all__ = ["Device"]
