@@ -120,8 +120,8 @@ def lda(y, groups, dvs) -> LdaResult | NotComputable:
 
     Coefficients: scikit-learn's discriminant (``coef_``) rescaled to MASS's scaling, pooled
     within-group variance (over N − 2) of the discriminant = 1, sign fixed so that the tactile
-    group scores higher. Resubstitution error from scikit-learn's predictions (same rule as
-    MASS's predict.lda: posterior with the sample proportions as prior); leave-one-out error by
+    group scores higher. Resubstitution error by MASS's predict.lda rule (posterior with the
+    sample proportions as prior); leave-one-out error by
     MASS's own CV formula.
     """
     from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
@@ -141,7 +141,12 @@ def lda(y, groups, dvs) -> LdaResult | NotComputable:
     if (means[1] - means[0]) @ coef < 0:
         coef = -coef
     prior = np.array([np.mean(g == 0), np.mean(g == 1)])
-    resub = float(np.mean(model.predict(y) != g))
+    # MASS predict.lda ("plug-in"): distance on LD1 (within variance 1) minus log prior.
+    # (scikit-learn's predict normalises the within variance over N, not N - 2, so with
+    # unequal group sizes its log-prior weighs differently and its classes can differ.)
+    z, zm = y @ coef, means @ coef
+    dist = 0.5 * (z[:, None] - zm[None, :]) ** 2 - np.log(prior)[None, :]
+    resub = float(np.mean(np.argmin(dist, axis=1) != g))
     try:
         loo = _mass_loo_predictions(y, g, prior)
     except (FloatingPointError, np.linalg.LinAlgError) as exc:

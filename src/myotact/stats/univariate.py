@@ -74,8 +74,11 @@ def welch(x_standard, x_tactile) -> WelchResult | NotComputable:
         return bad
     ses = float(np.std(xs, ddof=1) / math.sqrt(len(xs)))
     set_ = float(np.std(xt, ddof=1) / math.sqrt(len(xt)))
-    if not (ses > 0 or set_ > 0):
-        return NotComputable("welch", "zero variance in both groups (t undefined)", n, method)
+    # R t.test's rule: stop("data are essentially constant")
+    if math.hypot(ses, set_) < 10 * np.finfo(float).eps * max(abs(xs.mean()), abs(xt.mean())) \
+            or not (ses > 0 or set_ > 0):
+        return NotComputable("welch", "data are essentially constant (zero variance in both "
+                             "groups: t undefined)", n, method)
     res = sps.ttest_ind(xs, xt, equal_var=False)
     df = float(res.df)
     return _welch_result(float(res.statistic), df, float(res.pvalue), float(xs.mean()), ses,
