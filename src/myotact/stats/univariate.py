@@ -7,6 +7,7 @@ already removed by the caller or removed here), and return a result or a
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from scipy import stats as sps
@@ -79,7 +80,9 @@ def welch(x_standard, x_tactile) -> WelchResult | NotComputable:
             or not (ses > 0 or set_ > 0):
         return NotComputable("welch", "data are essentially constant (zero variance in both "
                              "groups: t undefined)", n, method)
-    res = sps.ttest_ind(xs, xt, equal_var=False)
+    with warnings.catch_warnings():     # scipy warns on a constant group; Welch is fine there
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = sps.ttest_ind(xs, xt, equal_var=False)
     df = float(res.df)
     return _welch_result(float(res.statistic), df, float(res.pvalue), float(xs.mean()), ses,
                          float(xt.mean()), set_, len(xs), len(xt), method)
