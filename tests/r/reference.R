@@ -8,7 +8,7 @@
 # the label replicates of PERM.txt (one line per replicate: group codes, 0 = standard,
 # 1 = tactile, of the np-MANOVA complete cases in file order), written by make_fixtures.py
 # from myotact.stats.permutation_labels, so that R and Python count over the same replicates.
-# Tests that cannot be computed are {"n": N, "not_computable": "<R's reason>"}.
+# Tests that cannot be computed are {"n": N, "not_computable": true, "reason": "<R's reason>"}.
 suppressPackageStartupMessages({library(car); library(MASS); library(jsonlite)})
 
 args <- commandArgs(trailingOnly = TRUE)
@@ -20,7 +20,7 @@ d <- read.csv(csv, na.strings = c("", "NA", "NaN", "nan"), stringsAsFactors = FA
 d$condition <- factor(d$condition, levels = c("standard", "tactile"))
 metrics <- c("score", "time_remaining", "look_away", "exploration_rate", "fast_slip_rate")
 
-nc <- function(n, why) list(n = n, not_computable = why)
+nc <- function(n, why) list(n = n, not_computable = TRUE, reason = why)
 finite_all <- function(x) all(is.finite(unlist(x)))
 guarded <- function(n, expr) {
   res <- tryCatch(expr, error = function(e) nc(n, conditionMessage(e)))

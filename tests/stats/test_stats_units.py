@@ -39,7 +39,7 @@ def _walk_numbers(obj, path=""):
 def test_group_of_one_is_not_computable_with_reason():
     res = welch([1.0, 2.0, 3.0], [4.0])
     assert not res.computable and "tactile 1" in res.reason
-    assert res.to_dict() == {"n": 4, "not_computable": res.reason}
+    assert res.to_dict() == {"n": 4, "not_computable": True, "reason": res.reason}
     for fn in (levene, wilcoxon):
         assert not fn([1.0, 2.0], [np.nan, 5.0]).computable
 
@@ -75,7 +75,7 @@ def test_analyse_never_crashes_or_emits_nan_on_degenerate_data():
     assert "not_computable" in text
     assert d["manova"]["not_computable"] and d["np_manova"]["not_computable"]
     for m in METRICS:
-        assert set(d["welch"][m]) == {"n", "not_computable"}
+        assert set(d["welch"][m]) == {"n", "not_computable", "reason"}
 
 
 def test_np_manova_parts_not_computable_when_all_ranks_tied_within_groups():

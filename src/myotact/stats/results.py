@@ -3,7 +3,7 @@
 Every result is a frozen dataclass with ``.to_dict()`` giving its block of ``stats.json``
 (SYSTEM.md §9). A test that cannot be computed (too few participants, zero variance, a singular
 matrix...) is a :class:`NotComputable` carrying the reason, never a NaN dressed up as a number;
-its JSON is ``{"n": N, "not_computable": "reason"}``.
+its JSON is ``{"n": N, "not_computable": true, "reason": "..."}``.
 
 Every result has ``computable`` (True except for :class:`NotComputable`), ``n`` (the number of
 participants the test used: complete cases of its own variables) and ``method`` (what was
@@ -42,7 +42,7 @@ class NotComputable:
     computable: ClassVar[bool] = False
 
     def to_dict(self) -> dict:
-        return {"n": int(self.n), "not_computable": self.reason}
+        return {"n": int(self.n), "not_computable": True, "reason": self.reason}
 
 
 @dataclass(frozen=True)
