@@ -124,36 +124,50 @@ np1 <- function(vars, perm_file) {
   R <- sapply(vars, function(v) rank(dd[[v]]))
   g <- dd$condition
   m <- np_stats(R, g); a <- m$a; p <- m$p; q <- a - 1
-  fA <- ats_of(m)
-  f <- (a - 1) * tr(m$G3)^2 / tr(m$G3 %*% m$G3)
-  f0 <- a^2 / ((a - 1) * sum(1 / (m$ni - 1))) * f
-  ats <- list(statistic = fA, df1 = f, df2 = f0, pvalue = pf(fA, f, f0, lower.tail = FALSE),
-              pvalue_df2_inf = pf(fA, f, Inf, lower.tail = FALSE))
+  fin <- function(x) if (finite_all(x) && x$df1 > 0 && x$df2 > 0) x else nc(N, "F approximation undefined")
+  ats_ok <- tr(m$G3) > 0
+  if (ats_ok) {
+    fA <- ats_of(m)
+    f <- (a - 1) * tr(m$G3)^2 / tr(m$G3 %*% m$G3)
+    f0 <- a^2 / ((a - 1) * sum(1 / (m$ni - 1))) * f
+    ats <- fin(list(statistic = fA, df1 = f, df2 = f0,
+                    pvalue = pf(fA, f, f0, lower.tail = FALSE),
+                    pvalue_df2_inf = pf(fA, f, Inf, lower.tail = FALSE)))
+  } else ats <- nc(N, "tr(G3) = 0")
   E <- m$E; Hyp <- m$Hyp
-  U <- tr(Hyp %*% solve(E)); K <- p * q
-  B <- (N - p - 2) * (N - a - 1) / ((N - a - p) * (N - a - p - 3))
-  D <- 4 + (K + 2) / (B - 1)
-  gg <- p * q * (D - 2) / ((N - a - p - 1) * D)
-  lh <- list(statistic = U / gg, df1 = K, df2 = D, pvalue = pf(U / gg, K, D, lower.tail = FALSE))
-  V <- tr(Hyp %*% solve(Hyp + E)); gam <- min(a - 1, p)
-  cc <- gam * (N - a + gam - p) * (N + 2) * (N - 1) / ((N - a) * (N - p)) - 2
-  nu1 <- p * (a - 1) / (gam * (N - 1)) * cc; nu2 <- (N - a + gam - p) / N * cc
-  Fb <- ((V / gam) / nu1) / ((1 - V / gam) / nu2)
-  bnp <- list(statistic = Fb, df1 = nu1, df2 = nu2, pvalue = pf(Fb, nu1, nu2, lower.tail = FALSE))
-  L <- det(E) / det(E + Hyp)
-  rr <- (N - a) - (p - q + 1) / 2; u <- (p * q - 2) / 4
-  tt <- if (p^2 + q^2 - 5 > 0) sqrt((p^2 * q^2 - 4) / (p^2 + q^2 - 5)) else 1
-  df1 <- p * q; df2 <- rr * tt - 2 * u
-  Fw <- (1 - L^(1 / tt)) / L^(1 / tt) * df2 / df1
-  wl <- list(statistic = Fw, df1 = df1, df2 = df2, pvalue = pf(Fw, df1, df2, lower.tail = FALSE))
+  if (qr(E)$rank < p) {
+    lh <- bnp <- wl <- nc(N, "E is singular")
+  } else {
+    U <- tr(Hyp %*% solve(E)); K <- p * q
+    B <- (N - p - 2) * (N - a - 1) / ((N - a - p) * (N - a - p - 3))
+    D <- 4 + (K + 2) / (B - 1)
+    gg <- p * q * (D - 2) / ((N - a - p - 1) * D)
+    lh <- fin(list(statistic = U / gg, df1 = K, df2 = D,
+                   pvalue = suppressWarnings(pf(U / gg, K, D, lower.tail = FALSE))))
+    V <- tr(Hyp %*% solve(Hyp + E)); gam <- min(a - 1, p)
+    cc <- gam * (N - a + gam - p) * (N + 2) * (N - 1) / ((N - a) * (N - p)) - 2
+    nu1 <- p * (a - 1) / (gam * (N - 1)) * cc; nu2 <- (N - a + gam - p) / N * cc
+    Fb <- ((V / gam) / nu1) / ((1 - V / gam) / nu2)
+    bnp <- fin(list(statistic = Fb, df1 = nu1, df2 = nu2,
+                    pvalue = suppressWarnings(pf(Fb, nu1, nu2, lower.tail = FALSE))))
+    L <- det(E) / det(E + Hyp)
+    rr <- (N - a) - (p - q + 1) / 2; u <- (p * q - 2) / 4
+    tt <- if (p^2 + q^2 - 5 > 0) sqrt((p^2 * q^2 - 4) / (p^2 + q^2 - 5)) else 1
+    df1 <- p * q; df2 <- rr * tt - 2 * u
+    Fw <- (1 - L^(1 / tt)) / L^(1 / tt) * df2 / df1
+    wl <- fin(list(statistic = Fw, df1 = df1, df2 = df2,
+                   pvalue = suppressWarnings(pf(Fw, df1, df2, lower.tail = FALSE))))
+  }
   # permutation over the replicates of perm_file (ATS), counting F* >= F (relative tol 1e-10)
-  lines <- readLines(perm_file)
-  fstar <- vapply(lines, function(s) {
-    codes <- as.integer(strsplit(s, "")[[1]])
-    ats_of(np_stats(R, factor(c("standard", "tactile")[codes + 1], levels = levels(g))))
-  }, numeric(1))
-  cnt <- sum(fstar >= fA - 1e-10 * abs(fA))
-  perm <- list(reps = length(lines), seed = 0L, pvalue = (cnt + 1) / (length(lines) + 1))
+  if (is.null(ats$not_computable)) {
+    lines <- readLines(perm_file)
+    fstar <- vapply(lines, function(s) {
+      codes <- as.integer(strsplit(s, "")[[1]])
+      ats_of(np_stats(R, factor(c("standard", "tactile")[codes + 1], levels = levels(g))))
+    }, numeric(1))
+    cnt <- sum(fstar >= fA - 1e-10 * abs(fA), na.rm = TRUE)
+    perm <- list(reps = length(lines), seed = 0L, pvalue = (cnt + 1) / (length(lines) + 1))
+  } else perm <- nc(N, "ATS not computable")
   list(dvs = vars, n = N, anova_type = ats, wilks_type = wl, lawley_hotelling_type = lh,
        pillai_type = bnp, permutation = perm)
 }

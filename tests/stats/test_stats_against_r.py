@@ -16,6 +16,7 @@ R_DIR = Path(__file__).resolve().parents[1] / "r"
 FIXTURES, EXPECTED = R_DIR / "fixtures", R_DIR / "expected"
 
 RTOL = 1e-6
+ABS_FLOOR = 1e-13
 CASES = sorted(p.stem for p in EXPECTED.glob("*.json"))
 
 
@@ -41,7 +42,9 @@ def compare(ours, ref, path, counter):
     else:
         assert isinstance(ours, (int, float)) and not isinstance(ours, bool), f"{path}: {ours!r}"
         assert math.isfinite(ours), f"{path}: {ours!r}"
-        assert abs(ours - ref) <= RTOL * max(abs(ours), abs(ref)) + 1e-300, (
+        # ABS_FLOOR: a value that is 0 in exact arithmetic (e.g. the mean of -1, 0, 1) comes
+        # out as rounding residue ~1e-17 with different signs in R and numpy
+        assert abs(ours - ref) <= RTOL * max(abs(ours), abs(ref)) + ABS_FLOOR, (
             f"{path}: myotact {ours!r} vs R {ref!r} (rel {abs(ours - ref) / max(abs(ref), 1e-300):.2e})")
         counter.append(path)
 

@@ -105,13 +105,21 @@ def _mass_loo_predictions(x: np.ndarray, g: np.ndarray, prior: np.ndarray) -> np
     cc = nc / ((nc - 1) * (n - ng))
     dist = np.empty_like(dist2)
     dev2 = xs - dm[g]
-    for k in range(ng):
-        tmp = np.sum((xs - dm[k]) * dev2, axis=1)
-        dist[:, k] = (n - 1 - ng) / (n - ng) * (dist2[:, k] + cc * tmp ** 2 / (1 - cc * own))
-    dist[np.arange(n), g] = own * (n - 1 - ng) / (n - ng) * (nc / (nc - 1)) ** 2 / (1 - cc * own)
+    denom = 1 - cc * own
+    if np.any(np.abs(denom) < 1e-9):
+        # 0 in exact arithmetic: without that case the pooled covariance is singular, and R's
+        # answer would depend on rounding residue; refuse instead
+        i = int(np.argmin(np.abs(denom)))
+        raise FloatingPointError(f"without case {i + 1} the pooled within-group covariance "
+                                 "is singular")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for k in range(ng):
+            tmp = np.sum((xs - dm[k]) * dev2, axis=1)
+            dist[:, k] = (n - 1 - ng) / (n - ng) * (dist2[:, k] + cc * tmp ** 2 / denom)
+        dist[np.arange(n), g] = own * (n - 1 - ng) / (n - ng) * (nc / (nc - 1)) ** 2 / denom
     score = 0.5 * dist - np.log(prior)[None, :]
-    if not np.all(np.isfinite(score)):
-        raise FloatingPointError("leave-one-out discriminant scores are not finite")
+    if np.any(np.isnan(score)) or np.any(np.all(np.isinf(score), axis=1)):
+        raise FloatingPointError("leave-one-out discriminant scores are undefined")
     return np.argmin(score, axis=1)
 
 

@@ -89,29 +89,27 @@ def np_statistics(ranks: np.ndarray, codes: np.ndarray, a: int) -> dict:
         return out
     hyp = m["hyp"]
     q = a - 1
-    # 2. Lawley-Hotelling type (McKeon)
-    u = float(np.trace(hyp @ np.linalg.inv(e)))
-    try:
+    # IEEE arithmetic as in R: N - a - p - 3 = 0 makes B infinite and D = 4, which is the
+    # exact Hotelling limit (D = N - p - 1) for two groups; undefined values end as
+    # not computable in _f_test.
+    nf = np.float64(n)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # 2. Lawley-Hotelling type (McKeon)
+        u = float(np.trace(hyp @ np.linalg.inv(e)))
         k = p * q
-        b = (n - p - 2) * (n - a - 1) / ((n - a - p) * (n - a - p - 3))
+        b = (nf - p - 2) * (nf - a - 1) / ((nf - a - p) * (nf - a - p - 3))
         d = 4 + (k + 2) / (b - 1)
-        g = p * q * (d - 2) / ((n - a - p - 1) * d)
-        out["lawley_hotelling_type"] = _f_test("lawley_hotelling_type", u / g, k, d, n, u)
-    except ZeroDivisionError:
-        out["lawley_hotelling_type"] = _nc("lawley_hotelling_type", "McKeon's approximation "
-                                           f"divides by zero for N = {n}, p = {p}", n)
-    # 3. Bartlett-Nanda-Pillai type (Muller)
-    v = float(np.trace(hyp @ np.linalg.inv(hyp + e)))
-    try:
+        g = p * q * (d - 2) / ((nf - a - p - 1) * d)
+        out["lawley_hotelling_type"] = _f_test("lawley_hotelling_type", float(u / g), k,
+                                               float(d), n, u)
+        # 3. Bartlett-Nanda-Pillai type (Muller)
+        v = float(np.trace(hyp @ np.linalg.inv(hyp + e)))
         gam = min(q, p)
-        c = gam * (n - a + gam - p) * (n + 2) * (n - 1) / ((n - a) * (n - p)) - 2
-        nu1 = p * q / (gam * (n - 1)) * c
-        nu2 = (n - a + gam - p) / n * c
+        c = gam * (nf - a + gam - p) * (nf + 2) * (nf - 1) / ((nf - a) * (nf - p)) - 2
+        nu1 = p * q / (gam * (nf - 1)) * c
+        nu2 = (nf - a + gam - p) / nf * c
         f_bnp = ((v / gam) / nu1) / ((1 - v / gam) / nu2)
-        out["pillai_type"] = _f_test("pillai_type", f_bnp, nu1, nu2, n, v)
-    except ZeroDivisionError:
-        out["pillai_type"] = _nc("pillai_type", "Muller's approximation divides by zero for "
-                                 f"N = {n}, p = {p}", n)
+        out["pillai_type"] = _f_test("pillai_type", float(f_bnp), float(nu1), float(nu2), n, v)
     # 4. Wilks type (Rao)
     lam = float(np.linalg.det(e) / np.linalg.det(e + hyp))
     r = (n - a) - (p - q + 1) / 2
