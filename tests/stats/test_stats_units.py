@@ -339,3 +339,37 @@ def test_results_are_frozen(example_df):
     with pytest.raises(TypeError):
         res.welch["score"] = None
     assert all(math.isfinite(v) for _, v in _walk_numbers(res.to_dict()))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(3, 12), st.integers(3, 12), st.integers(0, 10_000))
+def test_np_lh_and_wilks_type_are_exact_hotelling_for_two_groups(n1, n2, seed):
+    """np_manova.md §2, §4: for a = 2 both equal U (N - p - 1)/p on (p, N - p - 1), including
+    the boundary N - a - p - 3 = 0 where McKeon's B is infinite (IEEE arithmetic, as in R)."""
+    rng = np.random.default_rng(seed)
+    g = np.array(["standard"] * n1 + ["tactile"] * n2)
+    y = rng.normal(size=(n1 + n2, 3))
+    r = np_manova(y, g, ("a", "b", "c"), permutations=0)
+    n, p = n1 + n2, 3
+    lh, wl = r.lawley_hotelling_type, r.wilks_type
+    if n == p + 3:      # N - a - p - 1 = 0: McKeon's g = 0/0 -> not computable (R: NaN)
+        assert not lh.computable
+        return
+    assert lh.statistic == pytest.approx(lh.criterion * (n - p - 1) / p, rel=1e-9)
+    assert (lh.df1, lh.df2) == pytest.approx((p, n - p - 1), rel=1e-12)
+    assert wl.statistic == pytest.approx(lh.statistic, rel=1e-9)
+
+
+def test_np_lh_at_mckeon_boundary_is_computed():
+    g = np.array(["standard"] * 4 + ["tactile"] * 4)        # N = 8, p = 3: N - a - p - 3 = 0
+    y = np.random.default_rng(5).normal(size=(8, 3))
+    lh = np_manova(y, g, ("a", "b", "c"), permutations=0).lawley_hotelling_type
+    assert lh.computable and (lh.df1, lh.df2) == (3, 4)
+
+
+def test_lda_singular_leave_one_out_fold_is_not_computable():
+    g = np.array(["standard"] * 5 + ["tactile"] * 3)
+    y = np.column_stack([[0.1, 0.4, 0.2, 0.5, 0.3, 1.2, 1.5, 1.1],
+                         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]])
+    r = lda(y, g, ("a", "b"))
+    assert not r.computable and "without case 7" in r.reason
