@@ -50,7 +50,7 @@ def _frame(rng, n_std, n_tac, *, decimals=None):
 
 def main() -> None:
     FIX.mkdir(exist_ok=True)
-    shutil.copy("/work/shared/reference/example_study.csv", FIX / "example_study.csv")
+    shutil.copyfile("/work/shared/reference/example_study.csv", FIX / "example_study.csv")
     # ties: per-participant means of few trials -> heavily tied values, within and across groups
     rng = np.random.default_rng(101)
     ties = _frame(rng, 10, 10)
@@ -73,6 +73,9 @@ def main() -> None:
     # large: 55 standard (>= 50: R leaves the exact Wilcoxon) vs 14 tactile, no ties
     rng = np.random.default_rng(404)
     _frame(rng, 55, 14).round(6).to_csv(FIX / "large.csv", index=False)
+    # wide: 30 + 30 = 60 >= 50 but both groups < 50, no ties: R's wilcox.test is still exact
+    rng = np.random.default_rng(454)
+    _frame(rng, 30, 30).round(7).to_csv(FIX / "wide.csv", index=False)
     # sparse: tests that cannot be computed (1 standard fast slip rate; constant look-away)
     rng = np.random.default_rng(505)
     sparse = _frame(rng, 6, 6).round(5).astype(object)

@@ -77,7 +77,7 @@ def test_levene_mean_centre_matches_r(name):
 
 def test_fixture_set_covers_the_issue():
     # ties, missing values, unequal groups, the shared example (+ large N, not computable)
-    assert {"ties", "missing", "unequal", "example_study", "large", "sparse"} <= set(CASES)
+    assert {"ties", "missing", "unequal", "example_study", "large", "sparse", "wide"} <= set(CASES)
     for name in CASES:
         meta = json.loads((EXPECTED / f"{name}.json").read_text())["meta"]
         assert meta["R_version"].startswith("R version") and {"car", "MASS"} <= set(meta["packages"])
@@ -86,12 +86,13 @@ def test_fixture_set_covers_the_issue():
 def test_fixtures_exercise_both_wilcoxon_paths():
     from myotact.stats import wilcoxon
     exact = {}
-    for name in ("unequal", "large", "ties"):
+    for name in ("unequal", "large", "ties", "wide"):
         df = read_participants(FIXTURES / f"{name}.csv")
         s = df.loc[df.condition == "standard", "score"]
         t = df.loc[df.condition == "tactile", "score"]
         exact[name] = wilcoxon(s, t).exact
-    assert exact == {"unequal": True, "large": False, "ties": False}
+    # wide: N = 60 >= 50 but both groups < 50 -> exact, as R (not SYSTEM.md's "N < 50")
+    assert exact == {"unequal": True, "large": False, "ties": False, "wide": True}
 
 
 def test_permutation_files_are_what_the_generator_makes():
