@@ -373,3 +373,25 @@ def test_lda_singular_leave_one_out_fold_is_not_computable():
                          [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]])
     r = lda(y, g, ("a", "b"))
     assert not r.computable and "without case 7" in r.reason
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 6), st.integers(0, 6), st.integers(0, 10_000))
+def test_analyse_never_raises_on_small_messy_studies(n1, n2, seed):
+    """Any group sizes (even 0), ties, constants and missing cells: a result or a reason."""
+    rng = np.random.default_rng(seed)
+    n = n1 + n2
+    df = pd.DataFrame({"participant": [f"p{i}" for i in range(n)],
+                       "condition": ["standard"] * n1 + ["tactile"] * n2})
+    for col in METRICS:
+        x = np.round(rng.normal(size=n), int(rng.integers(0, 2)))
+        if rng.random() < 0.2:
+            x[:] = 0.5
+        x[rng.random(n) < 0.3] = np.nan
+        df[col] = x
+    d = analyse(df, permutations=30, seed=seed).to_dict()
+    json.dumps(d, allow_nan=False)
+    for block in (d["manova"], d["np_manova"], *d["welch"].values(), *d["lda"].values()):
+        assert block.get("not_computable") in (None, True)
+        if block.get("not_computable"):
+            assert block["reason"]
