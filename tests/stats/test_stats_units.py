@@ -395,3 +395,17 @@ def test_analyse_never_raises_on_small_messy_studies(n1, n2, seed):
         assert block.get("not_computable") in (None, True)
         if block.get("not_computable"):
             assert block["reason"]
+
+
+def test_manova_where_statsmodels_eigen_filter_fails():
+    """Found by hypothesis (n1=4, n2=3, seed=4570): statsmodels' mv_test raised here; the
+    two-group closed form gives R's numbers (R 4.2.2, summary.manova(manova(y ~ g),
+    test = "Pillai"): Pillai 0.5454545, approx F(2, 2) = 1.2, p = 0.4545455)."""
+    y = np.array([[0, -1], [0, 0], [0, 1], [2, 0], [0, -1.0]])
+    g = np.array(["standard"] * 3 + ["tactile"] * 2)
+    r = manova(y, g, ("score", "time_remaining"))
+    assert r.computable
+    assert r.pillai.df1 == 2 and r.pillai.df2 == 2
+    assert r.pillai.statistic == pytest.approx(0.5454545, rel=1e-6)
+    assert r.pillai.F == pytest.approx(1.2, rel=1e-6)
+    assert r.pillai.pvalue == pytest.approx(0.4545455, rel=1e-6)

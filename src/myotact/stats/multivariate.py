@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy import stats
 
 from .results import LdaResult, ManovaResult, ManovaTest, NotComputable, frozen_mapping
 from .univariate import MIN_GROUP_N
@@ -59,25 +60,29 @@ def manova(y, groups, dvs) -> ManovaResult | NotComputable:
     ``summary.manova(manova(cbind(...) ~ condition), test=...)`` for two groups (s = 1; checked
     against R in tests/r/).
     """
-    from statsmodels.multivariate.manova import MANOVA
-
     dvs = tuple(dvs)
-    method = ("one-way MANOVA (R summary.manova; statsmodels MANOVA.mv_test), "
-              "F approximations of R")
+    method = ("one-way MANOVA, two groups (R summary.manova; exact F, s = 1)")
     y, groups = _split(y, groups)
     if (bad := _check("manova", y, groups, dvs, method)) is not None:
         return bad
-    exog = np.column_stack([np.ones(len(y)), (groups == "tactile").astype(float)])
-    table = MANOVA(endog=y, exog=exog).mv_test().results["x1"]["stat"]
-    rows = {"pillai": "Pillai's trace", "wilks": "Wilks' lambda",
-            "hotelling_lawley": "Hotelling-Lawley trace", "roy": "Roy's greatest root"}
-    tests = {}
-    for key, row in rows.items():
-        value, df1, df2, f, p = (float(table.loc[row, c]) for c in
-                                 ("Value", "Num DF", "Den DF", "F Value", "Pr > F"))
-        if not all(np.isfinite([value, df1, df2, f, p])):
-            return NotComputable("manova", f"{row} is not finite on these data", len(y), method)
-        tests[key] = ManovaTest(name=key, statistic=value, F=f, df1=df1, df2=df2, pvalue=p)
+    # With two groups the hypothesis matrix has rank one: its single eigenvalue
+    # lam = (n1 n2 / N) d' E^-1 d gives all four statistics, and their F approximations in
+    # R coincide with the exact F(p, N - 1 - p). (statsmodels' mv_test computes the same but
+    # raises on some data sets where its eigenvalue filter leaves nothing; see tests.)
+    n, p = y.shape
+    a, b = y[groups == "standard"], y[groups == "tactile"]
+    d = a.mean(axis=0) - b.mean(axis=0)
+    lam = float(len(a) * len(b) / n * d @ np.linalg.solve(_pooled_within(y, groups), d))
+    df1, df2 = float(p), float(n - 1 - p)
+    f = lam * df2 / df1
+    pval = float(stats.f.sf(f, df1, df2))
+    values = {"pillai": lam / (1 + lam), "wilks": 1 / (1 + lam), "hotelling_lawley": lam,
+              "roy": lam}
+    if not all(np.isfinite([lam, f, pval])):
+        return NotComputable("manova", "the MANOVA statistics are not finite on these data",
+                             n, method)
+    tests = {key: ManovaTest(name=key, statistic=v, F=f, df1=df1, df2=df2, pvalue=pval)
+             for key, v in values.items()}
     return ManovaResult(dvs=dvs, n=len(y), method=method, **tests)
 
 
