@@ -65,6 +65,8 @@ class EmgConfig:
     bandpass_hz: tuple = key((20.0, 450.0), "Hz", "band-pass edges (4th-order Butterworth)",
                              lo=0.0, lo_open=True, hi=500.0, hi_open=True)
     notch_hz: float = key(0.0, "Hz", "mains notch frequency; 0 = off", lo=0.0, hi=499.0)
+    notch_q: float = key(30.0, "1", "quality factor of the notch (centre / -3 dB bandwidth)",
+                         lo=0.5, hi=1000.0)
     lowpass_hz: float = key(5.0, "Hz", "envelope low-pass cutoff (2nd-order Butterworth)",
                             lo=0.0, lo_open=True, hi=500.0, hi_open=True)
 
@@ -77,6 +79,12 @@ class CalibrationConfig:
     upper_flexor: float = key(1.0, "V", "flexor upper threshold (S_f = 1 at or above)")
     lower_extensor: float = key(0.0, "V", "extensor lower threshold")
     upper_extensor: float = key(1.0, "V", "extensor upper threshold")
+    window_s: float = key(5.0, "s", "length of each calibration recording (rest, flexion MVC, "
+                          "extension MVC)", lo=0.1, hi=60.0)
+    settle_s: float = key(0.5, "s", "start of each raw calibration window discarded while the "
+                          "envelope filter settles (emg.envelope = true only)", lo=0.0, hi=10.0)
+    rezero_s: float = key(1.0, "s", "length of the rest window of a re-zero (offsets only)",
+                          lo=0.05, hi=60.0)
 
 
 @dataclass(frozen=True)

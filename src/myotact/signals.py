@@ -97,7 +97,8 @@ class CommandFrame:
     """What the controller returns in one tick (and what is recorded of it).
 
     ``fault`` is non-zero when an input was NaN/missing and the controller went to its safe
-    state (motor and tactor 0) for this tick.
+    state (motor and tactor 0) for this tick. ``contact_side`` is a :class:`ContactSide` value
+    (0 none, 1 palmar, 2 dorsal); ``fast_slip``/``slow_slip`` are 1 in the tick of a detection.
     """
 
     t: float
@@ -114,6 +115,10 @@ class CommandFrame:
     fast_slip: int = 0
     slow_slip: int = 0
     fault: int = 0
+    #: the envelopes this tick's S values came from (V; offsets not added) — for recording
+    #: and for re-zero (:meth:`myotact.control.Controller.rezero` takes a window of them)
+    env_flexor: float = 0.0
+    env_extensor: float = 0.0
 
 
 #: Columns of the replay output CSV (SYSTEM.md §9), in order.
