@@ -1,0 +1,40 @@
+"""``myotact replay INPUT.csv -o OUTPUT.csv --condition standard|tactile [--config FILE]``."""
+from __future__ import annotations
+
+import click
+
+from myotact.config import CONDITION_PRESETS, Config, ConfigError
+
+
+@click.command(name="replay")
+@click.argument("input_csv", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "output_csv", required=True, type=click.Path(dir_okay=False),
+              help="Output CSV (t, s_flexor, ..., fast_slip, slow_slip).")
+@click.option("--condition", type=click.Choice(sorted(CONDITION_PRESETS)), required=True,
+              help="standard: no feedback, no reflexes; tactile: both on.")
+@click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
+              help="TOML config (defaults for missing keys).")
+def replay(input_csv: str, output_csv: str, condition: str, config_path: str | None) -> None:
+    """Run the controller offline, tick by tick, on recorded signals.
+
+    INPUT.csv has the columns t, emg_flexor, emg_extensor (or env_flexor, env_extensor when
+    emg.envelope = false), pressure, contact_raw, one row per 1 ms tick. An example recording
+    ships with the package: `python -c "import myotact.devices.replay as r; print(r.EXAMPLE)"`.
+    """
+    from myotact.devices.replay import ReplayError, replay_file
+
+    try:
+        cfg = Config.load(config_path) if config_path else Config.default()
+    except ConfigError as exc:
+        raise click.ClickException(str(exc)) from None
+    try:
+        frames = replay_file(input_csv, output_csv, cfg, condition)
+    except ReplayError as exc:
+        raise click.ClickException(str(exc)) from None
+    except OSError as exc:
+        raise click.ClickException(f"{exc.filename}: {exc.strerror}") from None
+    n_fault = sum(f.fault for f in frames)
+    n_fast = sum(f.fast_slip for f in frames)
+    n_slow = sum(f.slow_slip for f in frames)
+    click.echo(f"{len(frames)} ticks replayed ({condition}): {n_fast} fast and {n_slow} slow "
+               f"slips detected, {n_fault} fault ticks -> {output_csv}", err=True)
