@@ -45,3 +45,43 @@ def test_frozen():
     cfg = Config.default()
     with pytest.raises(Exception):
         cfg.reflex.k_per_v = 3.0
+
+
+def test_control_sections_have_units_meanings_and_ranges():
+    """Every key of the §9 sections carries a unit and a meaning (what `myotact config` prints)."""
+    from dataclasses import fields
+    cfg = Config.default()
+    for sec in ("emg", "calibration", "contact", "pressure", "feedback", "reflex"):
+        for f in fields(getattr(cfg, sec)):
+            assert f.metadata["unit"] and f.metadata["meaning"], (sec, f.name)
+
+
+def test_reflex_defaults_follow_the_agreed_pressure_curve():
+    """p_g = 1 V is 2.5 N on the divider curve 5 V·1 kΩ/(1 kΩ + 10 kΩ·(F/1 N)^-1) (team brief)."""
+    cfg = Config.default()
+    force_n = 2.5
+    v = 5.0 * 1e3 / (1e3 + 1e4 / force_n)
+    assert cfg.reflex.p_grasp_v == pytest.approx(v)
+    assert cfg.reflex.q_fast_v_per_s < 0 and cfg.reflex.p_slow_v < 0
+
+
+def test_myotact_config_prints_every_key_with_unit():
+    from dataclasses import fields
+    from click.testing import CliRunner
+    from myotact.cli import main
+    r = CliRunner().invoke(main, ["config"])
+    assert r.exit_code == 0
+    cfg = Config.default()
+    for sec in ("emg", "calibration", "contact", "pressure", "feedback", "reflex"):
+        assert f"[{sec}]" in r.output
+        for f in fields(getattr(cfg, sec)):
+            line = next(ln for ln in r.output.splitlines() if ln.startswith(f"{f.name} ="))
+            assert f"[{f.metadata['unit']}]" in line
+    assert Config.from_toml(r.output) == cfg
+
+
+def test_new_control_keys_validated():
+    with pytest.raises(ConfigError, match="notch_q"):
+        Config.from_toml("[emg]\nnotch_q = 0\n")
+    with pytest.raises(ConfigError, match="rezero_s"):
+        Config.from_toml("[calibration]\nrezero_s = 0\n")

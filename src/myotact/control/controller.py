@@ -15,7 +15,8 @@ One tick k (dt = 1 ms), in this order:
    palmar contact, ``u_c ← u_c·exp(−K·p)``;
 8. ``motor = u_c − u_o``.
 
-Fault (any input NaN or ±inf, ``t`` included): the command of the tick is the safe state —
+Fault (any input NaN, ±inf or beyond ±``INPUT_LIMIT_V``; a non-finite ``t``): the command of
+the tick is the safe state —
 ``s``, ``u``, ``motor``, tactor all 0, contact none, ``fault = 1`` — and never an exception.
 No block's state is poisoned: every input channel is replaced by its last good value (0 before
 the first) for the state updates, so the filters, the slow-slip window, the grasp and contact
@@ -34,13 +35,14 @@ from myotact.control.contact import ContactDecoder
 from myotact.control.envelope import EnvelopeFilter
 from myotact.control.feedback import TactorCommand
 from myotact.control.law import Normaliser, ProportionalLaw
-from myotact.control.pressure import GraspDetector, PressureFilter
+from myotact.control.pressure import INPUT_LIMIT_V, GraspDetector, PressureFilter
 from myotact.control.reflex import FAST_SLIP, SLOW_SLIP, OverGrasp, ReflexPulse, SlipDetector
 from myotact.signals import TICK_S, CommandFrame, ContactSide, SensorFrame
 
-__all__ = ["Controller", "resolve_condition"]
+__all__ = ["Controller", "resolve_condition", "INPUT_LIMIT_V"]
 
 _PALMAR = int(ContactSide.PALMAR)
+
 _NONE = int(ContactSide.NONE)
 
 
@@ -115,8 +117,10 @@ class Controller:
         v = frame.contact_raw
         t = frame.t
         last = self._last
-        chk = ef + ex + p + v + t
-        if chk - chk == 0.0:            # all finite (NaN or inf would make this NaN)
+        lim = INPUT_LIMIT_V
+        # a chained comparison is False for NaN, so this also catches NaN and ±inf
+        if (-lim < ef < lim and -lim < ex < lim and -lim < p < lim and -lim < v < lim
+                and t - t == 0.0):
             fault = False
             last[0] = ef
             last[1] = ex
@@ -124,7 +128,7 @@ class Controller:
             last[3] = v
         else:
             fault = True
-            ef, ex, p, v = (x if x - x == 0.0 else last[i]
+            ef, ex, p, v = (x if -lim < x < lim else last[i]
                             for i, x in enumerate((ef, ex, p, v)))
             last[0], last[1], last[2], last[3] = ef, ex, p, v
 

@@ -7,7 +7,11 @@ from myotact.config import PressureConfig
 from myotact.control.sos import SosCascade, butter_sos
 from myotact.signals import RATE_HZ
 
-__all__ = ["PressureFilter", "GraspDetector", "hold_last_good"]
+__all__ = ["PressureFilter", "GraspDetector", "hold_last_good", "INPUT_LIMIT_V"]
+
+#: An input sample beyond ±this (V) is no reading these sensors can produce: treated as broken
+#: (a fault tick), like NaN. It also keeps every filter state bounded for any finite input.
+INPUT_LIMIT_V = 1000.0
 
 
 class PressureFilter:
@@ -65,12 +69,14 @@ class GraspDetector:
 
 
 def hold_last_good(x: np.ndarray, initial: float = 0.0) -> np.ndarray:
-    """Replace each non-finite sample by the last finite one before it (``initial`` if none).
+    """Replace each broken sample (NaN, ±inf, beyond ±``INPUT_LIMIT_V``) by the last good one
+    before it (``initial`` if none).
 
     This is what every block of the online controller does with a NaN/missing input sample.
     """
     x = np.asarray(x, dtype=float)
-    good = np.isfinite(x)
+    with np.errstate(invalid="ignore"):
+        good = np.abs(x) < INPUT_LIMIT_V
     if good.all():
         return x.copy()
     idx = np.where(good, np.arange(x.size), -1)

@@ -63,7 +63,7 @@ class SosCascade:
     def process(self, x: np.ndarray) -> np.ndarray:
         """Filter a block (1-D) with :func:`scipy.signal.sosfilt`, carrying the state."""
         x = np.asarray(x, dtype=float)
-        if not self._coef:
+        if not self._coef or x.size == 0:
             return x.copy()
         zi = np.asarray(self.z, dtype=float).reshape(-1, 2)
         y, zf = scipy.signal.sosfilt(self.sos, x, zi=zi)

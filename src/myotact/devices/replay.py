@@ -27,7 +27,7 @@ import numpy as np
 from myotact.config import Condition, Config
 from myotact.control.controller import Controller
 from myotact.control.envelope import EnvelopeFilter
-from myotact.control.pressure import hold_last_good
+from myotact.control.pressure import INPUT_LIMIT_V, hold_last_good
 from myotact.signals import (REPLAY_OUTPUT_COLUMNS, TICK_S, CommandFrame, ContactSide,
                              SensorFrame)
 
@@ -178,8 +178,9 @@ def replay_arrays(data: ReplayData, config: Config | None = None,
         # controller so that the tick is still a fault tick.
         raw = np.column_stack([hold_last_good(ef), hold_last_good(ex)])
         env = EnvelopeFilter(cfg).process(raw)
-        env[~np.isfinite(ef), 0] = np.nan
-        env[~np.isfinite(ex), 1] = np.nan
+        with np.errstate(invalid="ignore"):
+            env[~(np.abs(ef) < INPUT_LIMIT_V), 0] = np.nan
+            env[~(np.abs(ex) < INPUT_LIMIT_V), 1] = np.nan
         ef, ex = env[:, 0], env[:, 1]
         cfg = cfg.replace(emg={"envelope": False})
     ctrl = Controller(cfg, condition)
