@@ -99,8 +99,8 @@ class ContactConfig:
 
 @dataclass(frozen=True)
 class PressureConfig:
-    lowpass_hz: float = key(30.0, "Hz", "low-pass of the pressure for slip detection; 0 = off",
-                            lo=0.0, hi=500.0, hi_open=True)
+    lowpass_hz: float = key(30.0, "Hz", "low-pass of the pressure for slip detection (2nd-order, "
+                            "critically damped, -3 dB here); 0 = off", lo=0.0, hi=300.0)
 
 
 @dataclass(frozen=True)

@@ -54,3 +54,12 @@ def test_empty_cascade_passes_through():
     c = SosCascade(None)
     assert c.step(1.25) == 1.25
     assert np.array_equal(c.process(np.array([1.0, 2.0])), [1.0, 2.0])
+
+
+def test_pressure_lowpass_is_minus_3_db_at_cutoff_and_never_overshoots():
+    from myotact.control.pressure import pressure_sos
+    sos = pressure_sos(30.0, 1000.0)
+    _, h = scipy.signal.sosfreqz(sos, worN=[30.0], fs=1000.0)
+    assert abs(h[0]) == pytest.approx(1 / np.sqrt(2), rel=5e-3)   # bilinear warping: 0.25 %
+    step = scipy.signal.sosfilt(sos, np.ones(500))
+    assert np.all(np.diff(step) >= -1e-15) and step.max() <= 1.0 + 1e-12

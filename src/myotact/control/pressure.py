@@ -7,17 +7,33 @@ from myotact.config import PressureConfig
 from myotact.control.sos import SosCascade, butter_sos
 from myotact.signals import RATE_HZ
 
-__all__ = ["PressureFilter", "GraspDetector", "hold_last_good", "INPUT_LIMIT_V"]
+__all__ = ["PressureFilter", "GraspDetector", "hold_last_good", "pressure_sos", "INPUT_LIMIT_V"]
 
 #: An input sample beyond ±this (V) is no reading these sensors can produce: treated as broken
 #: (a fault tick), like NaN. It also keeps every filter state bounded for any finite input.
 INPUT_LIMIT_V = 1000.0
 
 
-class PressureFilter:
-    """Causal 2nd-order Butterworth low-pass of the pressure (``lowpass_hz``; 0 = off → raw).
+#: Each first-order stage of the critically damped low-pass sits at fc / sqrt(sqrt(2) − 1), so
+#: that the cascade of two is −3 dB at fc.
+_CRITICAL_STAGE = 1.0 / np.sqrt(np.sqrt(2.0) - 1.0)
 
-    ``step`` per tick (plain floats) and ``process`` per block share one state.
+
+def pressure_sos(lowpass_hz: float, rate_hz: float = RATE_HZ) -> np.ndarray:
+    """Sections of the pressure low-pass: 2nd-order critically damped (two identical
+    first-order Butterworth stages), −3 dB at ``lowpass_hz``."""
+    one = butter_sos(1, lowpass_hz * _CRITICAL_STAGE, "lowpass", rate_hz)
+    return np.vstack([one, one])
+
+
+class PressureFilter:
+    """Causal low-pass of the pressure for slip detection (``lowpass_hz``; 0 = off → raw).
+
+    2nd-order and critically damped (two cascaded first-order stages, −3 dB at ``lowpass_hz``)
+    rather than Butterworth: its step response has no overshoot, so the fast pressure rise of a
+    grasp onset is never followed by a filtered *drop* that the fast-slip detector would take
+    for a slip (a 2nd-order Butterworth overshoots 4.3 % and rings back: −6 V/s after a 2 V
+    step at 30 Hz). ``step`` per tick (plain floats) and ``process`` per block share one state.
     """
 
     __slots__ = ("cascade",)
@@ -27,7 +43,10 @@ class PressureFilter:
             if not cfg.lowpass_hz < rate_hz / 2.0:
                 raise ValueError(f"[pressure] lowpass_hz = {cfg.lowpass_hz}: expected 0 (off) or "
                                  f"below {rate_hz / 2.0} Hz (half the rate)")
-            self.cascade = SosCascade(butter_sos(2, cfg.lowpass_hz, "lowpass", rate_hz))
+            if not cfg.lowpass_hz * _CRITICAL_STAGE < rate_hz / 2.0:
+                raise ValueError(f"[pressure] lowpass_hz = {cfg.lowpass_hz}: expected at most "
+                                 f"{rate_hz / 2.0 / _CRITICAL_STAGE:.1f} Hz at {rate_hz} Hz")
+            self.cascade = SosCascade(pressure_sos(cfg.lowpass_hz, rate_hz))
         else:
             self.cascade = SosCascade(None)
 
