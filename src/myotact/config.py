@@ -125,13 +125,19 @@ class FeedbackConfig:
 
 @dataclass(frozen=True)
 class ReflexConfig:
-    p_grasp_v: float = key(1.0, "V", "p_g: pressure at which a grasp is established",
-                           lo=0.0, lo_open=True, hi=5.0)
-    k_per_v: float = key(1.0, "1/V", "K: over-grasp gain, u_c ← u_c·exp(−K·p)", lo=0.0, hi=100.0)
-    q_fast_v_per_s: float = key(-20.0, "V/s", "q_fs: fast slip when dp/dt ≤ this (negative)",
+    """Over-grasp and anti-slip reflexes. Defaults chosen with the agreed pressure curve
+    ``p = 5 V·1 kΩ/(1 kΩ + 10 kΩ·(F/1 N)^−1)`` (1 V ↔ 2.5 N, 1.67 V ↔ 5 N); see docs/control.md
+    and ``myotact suggest-reflex`` for deriving them from a recording."""
+
+    p_grasp_v: float = key(1.0, "V", "p_g: grasp when pressure ≥ this (1 V ≈ 2.5 N, 4× the "
+                           "0.61 N that holds the 100 g cylinder)", lo=0.0, lo_open=True, hi=5.0)
+    k_per_v: float = key(1.0, "1/V", "K: over-grasp gain, u_c ← u_c·exp(−K·p) (closing at 37 % "
+                         "at p_g, 8 % at 10 N)", lo=0.0, hi=100.0)
+    q_fast_v_per_s: float = key(-20.0, "V/s", "q_fs: fast slip when dp_f/dt ≤ this (negative; "
+                                "−20 V/s: half of a 5 N grip lost in 33 ms)",
                                 lo=-1e6, hi=0.0, hi_open=True)
-    p_slow_v: float = key(-0.3, "V", "p_ss: slow slip when p(t) − p(t − window) < this (negative)",
-                          lo=-5.0, hi=0.0, hi_open=True)
+    p_slow_v: float = key(-0.3, "V", "p_ss: slow slip when p_f(t) − p_f(t − window) < this "
+                          "(negative; −0.3 V ≈ 2.5 N → 1.6 N)", lo=-5.0, hi=0.0, hi_open=True)
     slow_window_s: float = key(0.5, "s", "slow-slip comparison window", lo=0.002, hi=10.0)
     fast_pulse_s: float = key(0.060, "s", "closing pulse after a fast slip", lo=0.0, hi=1.0)
     slow_pulse_s: float = key(0.030, "s", "closing pulse after a slow slip", lo=0.0, hi=1.0)
