@@ -74,7 +74,16 @@ class Controller:
         self.slip = SlipDetector(cfg.reflex)
         self.pulse = ReflexPulse(cfg.reflex) if self.condition.reflexes else None
         self.over_grasp = OverGrasp(cfg.reflex) if self.condition.reflexes else None
-        self._env_step = self.envelope.step if self.envelope.enabled else None
+        # per-tick functions of the blocks, bound once (their state stays in the blocks)
+        ch = self.envelope.channels
+        self._env_f = ch[0].step if self.envelope.enabled else None
+        self._env_x = ch[1].step
+        self._p_step = self.pressure_filter.step
+        self._norm_step = self.normaliser.step
+        self._law_step = self.law.step
+        self._contact_step = self.contact.step
+        self._grasp_step = self.grasp.step
+        self._slip_step = self.slip.step
         self.reset()
 
     # -- state ------------------------------------------------------------------------------
@@ -133,14 +142,15 @@ class Controller:
             last[0], last[1], last[2], last[3] = ef, ex, p, v
 
         # 1. envelope, normalisation, control law
-        env_step = self._env_step
-        if env_step is not None:
-            ef, ex = env_step(ef, ex)
-        s_f, s_x = self.normaliser.step(ef, ex)
-        u_c, u_o = self.law.step(s_f, s_x)
+        env_f = self._env_f
+        if env_f is not None:
+            ef = env_f(ef)
+            ex = self._env_x(ex)
+        s_f, s_x = self._norm_step(ef, ex)
+        u_c, u_o = self._law_step(s_f, s_x)
         # 2. contact; 3. grasp
-        side, x = self.contact.step(v)
-        grasp = self.grasp.step(p)
+        side, x = self._contact_step(v)
+        grasp = self._grasp_step(p)
         # 4. tactor command
         tactor = self.tactor
         if tactor is not None:
@@ -149,7 +159,7 @@ class Controller:
             amp = hz = env = 0.0
         # 5.–6. arming and detection on the low-passed pressure
         opening = u_o > 0.0 and not fault
-        kind = self.slip.step(self.pressure_filter.step(p), grasp, opening)
+        kind = self._slip_step(self._p_step(p), grasp, opening)
         # 7. reflexes
         pulse = self.pulse
         if pulse is not None:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from myotact.config import Config
-from myotact.control.sos import SosCascade, butter_sos, notch_sos
+from myotact.control.sos import SosChain, butter_sos, notch_sos
 from myotact.signals import RATE_HZ
 
 __all__ = ["EnvelopeFilter"]
@@ -27,7 +27,7 @@ class EnvelopeFilter:
     ``config.emg.envelope`` is false both are the identity (inputs are envelopes already).
     """
 
-    __slots__ = ("enabled", "rate_hz", "_pre", "_post")
+    __slots__ = ("enabled", "rate_hz", "channels")
 
     def __init__(self, config: Config | None = None, rate_hz: float = RATE_HZ):
         cfg = (config or Config.default()).emg
@@ -48,22 +48,19 @@ class EnvelopeFilter:
             if cfg.notch_hz:
                 pre = np.vstack([pre, notch_sos(cfg.notch_hz, cfg.notch_q, self.rate_hz)])
             post = butter_sos(2, cfg.lowpass_hz, "lowpass", self.rate_hz)
+            #: per channel: band-pass (+ notch) → |·| → low-pass, one chain with its state
+            self.channels = (SosChain([pre, post], rectify=True),
+                             SosChain([pre, post], rectify=True))
         else:
-            pre = post = None
-        self._pre = (SosCascade(pre), SosCascade(pre))
-        self._post = (SosCascade(post), SosCascade(post))
+            self.channels = (SosChain([None]), SosChain([None]))
 
     def reset(self) -> None:
-        for c in self._pre + self._post:
+        for c in self.channels:
             c.reset()
 
     def step(self, flexor: float, extensor: float) -> tuple[float, float]:
         """One tick of both channels (plain floats in, plain floats out)."""
-        if not self.enabled:
-            return flexor, extensor
-        pf, pe = self._pre
-        qf, qe = self._post
-        return qf._step(abs(pf._step(flexor))), qe._step(abs(pe._step(extensor)))
+        return self.channels[0].step(flexor), self.channels[1].step(extensor)
 
     def process(self, block: np.ndarray) -> np.ndarray:
         """Envelopes of an ``(n, 2)`` block of raw sEMG, carrying the state across calls."""
@@ -74,5 +71,5 @@ class EnvelopeFilter:
             return x.copy()
         out = np.empty_like(x)
         for ch in (0, 1):
-            out[:, ch] = self._post[ch].process(np.abs(self._pre[ch].process(x[:, ch])))
+            out[:, ch] = self.channels[ch].process(x[:, ch])
         return out

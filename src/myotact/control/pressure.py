@@ -36,7 +36,7 @@ class PressureFilter:
     step at 30 Hz). ``step`` per tick (plain floats) and ``process`` per block share one state.
     """
 
-    __slots__ = ("cascade",)
+    __slots__ = ("cascade", "step")
 
     def __init__(self, cfg: PressureConfig, rate_hz: float = RATE_HZ):
         if cfg.lowpass_hz:
@@ -49,12 +49,11 @@ class PressureFilter:
             self.cascade = SosCascade(pressure_sos(cfg.lowpass_hz, rate_hz))
         else:
             self.cascade = SosCascade(None)
+        #: ``step(p) -> p_f``: one tick (plain floats)
+        self.step = self.cascade.step
 
     def reset(self) -> None:
         self.cascade.reset()
-
-    def step(self, p: float) -> float:
-        return self.cascade._step(p)
 
     def process(self, p: np.ndarray) -> np.ndarray:
         return self.cascade.process(p)

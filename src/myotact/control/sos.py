@@ -2,17 +2,24 @@
 
 The coefficients come from :func:`scipy.signal.butter` / :func:`scipy.signal.iirnotch`
 (``output='sos'``). Per tick the recursion is hand-rolled on plain Python floats (no numpy call,
-no allocation); block-wise it is :func:`scipy.signal.sosfilt` with its ``zi`` state. The two are
-the same direct-form-II-transposed recursion in the same operation order, so they give the same
-numbers (tested bit for bit against ``sosfilt``) and can be mixed freely: a cascade fed a signal
-in chunks, tick by tick or whole gives the same output.
+no allocation beyond the result); block-wise it is :func:`scipy.signal.sosfilt` with its ``zi``
+state. The two are the same direct-form-II-transposed recursion in the same operation order, so
+they give the same numbers (tested bit for bit against ``sosfilt``) and can be mixed freely: a
+cascade fed a signal in chunks, tick by tick or whole gives the same output.
+
+A :class:`SosChain` is several cascades with an optional full-wave rectifier between them (the
+sEMG envelope is band-pass → |·| → low-pass); its per-tick function is generated once, unrolled
+over all sections, with the coefficients as literals and the delay registers as closure cells
+(the fastest storage CPython offers a function). Note: a filter fed exact zeros for seconds
+decays into subnormal floats, which x86 computes about 2× slower; real and simulated sEMG and
+pressure carry noise or a constant and never get there.
 """
 from __future__ import annotations
 
 import numpy as np
 import scipy.signal
 
-__all__ = ["SosCascade", "butter_sos", "notch_sos"]
+__all__ = ["SosChain", "SosCascade", "butter_sos", "notch_sos"]
 
 
 def butter_sos(order: int, cutoff_hz, btype: str, rate_hz: float) -> np.ndarray:
@@ -26,74 +33,123 @@ def notch_sos(notch_hz: float, q: float, rate_hz: float) -> np.ndarray:
     return scipy.signal.tf2sos(b, a)
 
 
-class SosCascade:
-    """A cascade of biquads with its state; ``step`` per sample, ``process`` per block.
+def _normalise(sos) -> np.ndarray:
+    sos = np.zeros((0, 6)) if sos is None else np.atleast_2d(np.asarray(sos, dtype=float))
+    if sos.ndim != 2 or sos.shape[1] != 6:
+        raise ValueError(f"sos must have shape (n_sections, 6), got {sos.shape}")
+    if sos.size and np.any(sos[:, 3] != 1.0):
+        sos = sos / sos[:, 3:4]
+    return sos
 
-    State layout: ``z[2*s]``, ``z[2*s+1]`` are the two delay registers of section ``s``
-    (scipy's ``zi[s, 0]``, ``zi[s, 1]``). A cascade with no sections passes its input through.
+
+class SosChain:
+    """Cascades ``stages[0]``, ``|·|``, ``stages[1]``, ``|·|``, ... (``rectify`` between stages).
+
+    ``step(x)`` filters one sample; ``process(block)`` a 1-D block with ``sosfilt``; both carry
+    the same state. With ``rectify=False`` the stages simply follow each other.
     """
 
-    __slots__ = ("sos", "_coef", "z", "_step")
+    __slots__ = ("stages", "rectify", "step", "_get", "_put", "_n")
 
-    def __init__(self, sos: np.ndarray | None):
-        sos = np.zeros((0, 6)) if sos is None else np.atleast_2d(np.asarray(sos, dtype=float))
-        if sos.ndim != 2 or sos.shape[1] != 6:
-            raise ValueError(f"sos must have shape (n_sections, 6), got {sos.shape}")
-        if np.any(sos[:, 3] != 1.0):
-            sos = sos / sos[:, 3:4]
-        self.sos = sos
-        # (b0, b1, b2, a1, a2) per section, as plain floats
-        self._coef = tuple((float(r[0]), float(r[1]), float(r[2]), float(r[4]), float(r[5]))
-                           for r in sos)
-        self.z = [0.0] * (2 * len(self._coef))
-        self._step = _make_step(self._coef, self.z)
+    def __init__(self, stages, rectify: bool = False):
+        self.stages = tuple(_normalise(s) for s in stages)
+        self.rectify = bool(rectify)
+        self._n = sum(len(s) for s in self.stages)
+        self.step, self._get, self._put = _generate(self.stages, self.rectify)
 
     @property
     def n_sections(self) -> int:
-        return len(self._coef)
+        return self._n
+
+    @property
+    def state(self) -> list[float]:
+        """Delay registers, section by section (scipy's ``zi[s, 0], zi[s, 1]``)."""
+        return self._get()
+
+    @state.setter
+    def state(self, z) -> None:
+        z = [float(v) for v in z]
+        if len(z) != 2 * self._n:
+            raise ValueError(f"state needs {2 * self._n} values, got {len(z)}")
+        self._put(z)
 
     def reset(self) -> None:
-        for i in range(len(self.z)):
-            self.z[i] = 0.0
+        self._put([0.0] * (2 * self._n))
 
-    def step(self, x: float) -> float:
-        """Filter one sample (plain floats)."""
-        return self._step(x)
-
-    def process(self, x: np.ndarray) -> np.ndarray:
-        """Filter a block (1-D) with :func:`scipy.signal.sosfilt`, carrying the state."""
-        x = np.asarray(x, dtype=float)
-        if not self._coef or x.size == 0:
-            return x.copy()
-        zi = np.asarray(self.z, dtype=float).reshape(-1, 2)
-        y, zf = scipy.signal.sosfilt(self.sos, x, zi=zi)
-        self.z[:] = zf.ravel().tolist()
+    def process(self, x) -> np.ndarray:
+        """Filter a 1-D block with :func:`scipy.signal.sosfilt`, carrying the state."""
+        y = np.array(x, dtype=float)
+        if y.size == 0:
+            return y
+        z = self._get()
+        out_z: list[float] = []
+        i = 0
+        for j, sos in enumerate(self.stages):
+            if j and self.rectify:
+                np.abs(y, out=y)
+            m = len(sos)
+            if m:
+                zi = np.asarray(z[2 * i:2 * (i + m)], dtype=float).reshape(m, 2)
+                y, zf = scipy.signal.sosfilt(sos, y, zi=zi)
+                out_z.extend(zf.ravel().tolist())
+            i += m
+        self._put(out_z)
         return y
 
 
-def _make_step(coef: tuple, z: list):
-    """Build the per-sample recursion for these coefficients, unrolled over the sections.
+class SosCascade(SosChain):
+    """One cascade of biquads (a :class:`SosChain` of one stage); ``None`` passes through."""
 
-    The generated function is the direct-form-II-transposed recursion of scipy's ``sosfilt``,
-    in its operation order:  y = b0*x + z0;  z0 = b1*x - a1*y + z1;  z1 = b2*x - a2*y.
-    The coefficients are bound as default arguments (locals: the fastest access in CPython);
-    the state lives in the shared list ``z``.
+    __slots__ = ()
+
+    def __init__(self, sos):
+        super().__init__([sos])
+
+    @property
+    def sos(self) -> np.ndarray:
+        return self.stages[0]
+
+
+def _generate(stages, rectify: bool):
+    """Generate ``step(x)``, ``get()``, ``put(z)`` for these stages, unrolled.
+
+    The recursion is scipy's ``sosfilt`` (direct form II transposed), in its operation order:
+    ``y = b0*x + z0;  z0 = b1*x - a1*y + z1;  z1 = b2*x - a2*y``.
     """
-    if not coef:
-        return lambda x: x
-    args = ["z=z"]
-    body = []
-    for s, (b0, b1, b2, a1, a2) in enumerate(coef):
-        args += [f"b0_{s}={b0!r}", f"b1_{s}={b1!r}", f"b2_{s}={b2!r}",
-                 f"a1_{s}={a1!r}", f"a2_{s}={a2!r}"]
-        i0, i1 = 2 * s, 2 * s + 1
-        body += [
-            f"    y = b0_{s} * x + z[{i0}]",
-            f"    z[{i0}] = b1_{s} * x - a1_{s} * y + z[{i1}]",
-            f"    z[{i1}] = b2_{s} * x - a2_{s} * y",
-            "    x = y",
-        ]
-    src = f"def step(x, {', '.join(args)}):\n" + "\n".join(body) + "\n    return x\n"
-    namespace: dict = {"z": z}
-    exec(compile(src, "<sos-cascade>", "exec"), namespace)  # noqa: S102 - generated from floats
-    return namespace["step"]
+    n = sum(len(s) for s in stages)
+    names = [f"z{i}" for i in range(2 * n)]
+    body: list[str] = []
+    s = 0
+    for j, sos in enumerate(stages):
+        if j and rectify:
+            body.append("        if x < 0.0:\n            x = -x")
+        for row in sos:
+            b0, b1, b2, _, a1, a2 = (float(v) for v in row)
+            z0, z1 = names[2 * s], names[2 * s + 1]
+            body += [f"        y = {b0!r} * x + {z0}",
+                     f"        {z0} = {b1!r} * x - {a1!r} * y + {z1}",
+                     f"        {z1} = {b2!r} * x - {a2!r} * y",
+                     "        x = y"]
+            s += 1
+    if not names:                       # no sections: identity (or |x| between nothing)
+        src = "def outer():\n    def step(x):\n        return x\n" \
+              "    def get():\n        return []\n    def put(z):\n        pass\n" \
+              "    return step, get, put\n"
+    else:
+        cells = ", ".join(names)
+        src = (
+            "def outer():\n"
+            f"    {cells} = {', '.join(['0.0'] * len(names))}\n"
+            "    def step(x):\n"
+            f"        nonlocal {cells}\n"
+            + "\n".join(body) + "\n"
+            "        return x\n"
+            "    def get():\n"
+            f"        return [{cells}]\n"
+            "    def put(z):\n"
+            f"        nonlocal {cells}\n"
+            f"        {cells}, = z\n"
+            "    return step, get, put\n")
+    namespace: dict = {}
+    exec(compile(src, "<sos-chain>", "exec"), namespace)  # noqa: S102 - generated from floats
+    return namespace["outer"]()
