@@ -85,3 +85,27 @@ def test_without_u_open_arming_is_by_pressure_only():
     ev = detect_slips(p, cfg)
     assert ev.fast.tolist() == [10, 210]         # 60 is within the 100 ms refractory period
     assert ev.slow.tolist() == []
+
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+_levels = st.sampled_from([0.0, 0.5, 0.99, 1.0, 1.01, 1.5, 1.75, 2.0, 3.0, float("nan")])
+
+
+@settings(max_examples=80, deadline=None)
+@given(p=st.lists(_levels, min_size=2, max_size=400),
+       opening=st.lists(st.booleans(), min_size=400, max_size=400),
+       lowpass=st.sampled_from([0.0, 30.0]), refractory=st.sampled_from([0.0, 0.003, 0.1]),
+       window=st.sampled_from([0.002, 0.01, 0.5]))
+def test_offline_equals_online_hypothesis(p, opening, lowpass, refractory, window):
+    """Adversarial pressure from a few levels (exact ties at p_g and at the thresholds, NaN)."""
+    cfg = env_config(pressure={"lowpass_hz": lowpass},
+                     reflex={"refractory_s": refractory, "slow_window_s": window,
+                             "q_fast_v_per_s": -250.0, "p_slow_v": -0.25})
+    p = np.array(p)
+    n = p.size
+    ex = np.where(np.array(opening[:n]), 0.6, 0.0)
+    fast, slow, u_open = online(cfg, "tactile", np.full(n, 0.3), ex, p, np.full(n, 1.5))
+    ev = detect_slips(p, cfg, u_open=u_open)
+    assert np.array_equal(ev.fast, fast) and np.array_equal(ev.slow, slow)
