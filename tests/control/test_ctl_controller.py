@@ -1,0 +1,49 @@
+"""The composed controller: conditions as named configurations, reset, layering."""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from myotact.config import CONDITION_PRESETS, Condition
+from myotact.control import Controller
+
+from conftest import env_config, run_frames
+
+ROWS = [(0.5, 0.0, 1.5, 1.5)] * 50 + [(0.5, 0.0, 1.4, 1.5)] * 50
+
+
+def test_condition_by_name_or_object():
+    a = run_frames(Controller(env_config(), "tactile"), ROWS)
+    b = run_frames(Controller(env_config(), CONDITION_PRESETS["tactile"]), ROWS)
+    assert a == b
+    # a custom condition: feedback without reflexes
+    c = run_frames(Controller(env_config(), Condition("feedback-only", True, False)), ROWS)
+    assert c[0].tactor_amp > 0 and all(x.u_close == pytest.approx(0.5) for x in c)
+    with pytest.raises(ValueError, match="standard, tactile"):
+        Controller(env_config(), "vibro")
+
+
+def test_reset_replays_identically(rng):
+    rows = [tuple(r) for r in np.column_stack([rng.normal(0, 1, 2000), rng.normal(0, 1, 2000),
+                                               1 + rng.normal(0, 0.3, 2000),
+                                               rng.uniform(0, 5, 2000)])]
+    from myotact.config import Config
+    ctrl = Controller(Config.default(), "tactile")
+    first = run_frames(ctrl, rows)
+    ctrl.reset()
+    assert run_frames(ctrl, rows) == first
+
+
+def test_control_imports_no_io_or_simulation_package():
+    """ARCHITECTURE: control must not import mujoco, h5py, pylsl, matplotlib, bench, study."""
+    src = Path(__file__).resolve().parents[2] / "src"
+    code = ("import sys; import myotact.control, myotact.control.suggest; "
+            "bad = [m for m in sys.modules if m.split('.')[0] in "
+            "('mujoco', 'h5py', 'pylsl', 'matplotlib', 'pandas') or m.startswith("
+            "('myotact.bench', 'myotact.study', 'myotact.stats', 'myotact.devices'))]; "
+            "print(bad); sys.exit(1 if bad else 0)")
+    r = subprocess.run([sys.executable, "-c", code], env={"PYTHONPATH": str(src)},
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
