@@ -84,3 +84,29 @@ def test_rms_limit_is_a_budget_over_the_window():
 def test_broken_command_renders_silence():
     syn = TactorSynth(Config.default())
     assert not np.any(syn.render_tick(float("nan"), 250.0, 1.0))
+
+
+@pytest.mark.parametrize("window_s", [1.0, 0.0105, 0.001])
+def test_vectorised_render_equals_tick_by_tick(rng, window_s):
+    """render() (vectorised, limiter recursion) == render_tick() tick after tick, also when
+    continued across calls and with the rms limit engaging and releasing."""
+    cfg = Config.default().replace(feedback={"rms_window_s": window_s})
+    n = 3000
+    amp = np.where((np.arange(n) // 700) % 2 == 0, 0.5, 0.1)
+    hz = np.where(np.arange(n) < 1500, 250.0, 150.0 + rng.uniform(0, 100, n))
+    env = np.abs(np.sin(2 * np.pi * 4.75 * np.arange(n) / 1000))
+    env[:400] = 1.0
+    ref_syn = TactorSynth(cfg)
+    ref = np.concatenate([ref_syn.render_tick(a, f, e) for a, f, e in zip(amp, hz, env)])
+    syn = TactorSynth(cfg)
+    got = np.concatenate([syn.render(amp[:1234], hz[:1234], env[:1234]),
+                          syn.render(amp[1234:], hz[1234:], env[1234:])])
+    assert ref_syn.limited > 0
+    # equal to rounding: where the budget is nearly spent g = sqrt(budget / B) magnifies the
+    # rounding of the running sums (sqrt of a tiny difference), hence 1 µA, and a few
+    # boundary ticks may be counted as limited in one and not the other
+    assert np.allclose(got, ref, rtol=0, atol=1e-6)
+    assert abs(syn.limited - ref_syn.limited) <= 0.01 * ref_syn.limited + 1
+    # and the state carries on the same
+    assert np.allclose(syn.render_tick(0.5, 250.0, 1.0), ref_syn.render_tick(0.5, 250.0, 1.0),
+                       atol=1e-6)

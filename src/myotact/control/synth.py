@@ -81,18 +81,80 @@ class TactorSynth:
         return i
 
     def render(self, amp, hz, env) -> np.ndarray:
-        """Render whole arrays of per-tick commands; ``len(amp) * samples_per_tick`` samples."""
+        """Render whole arrays of per-tick commands; ``len(amp) * samples_per_tick`` samples.
+
+        The same numbers as :meth:`render_tick` tick after tick (to rounding), computed
+        vectorised: the phase by a cumulative sum, and the rms limiter's gain by an O(1)-per-tick
+        recursion over block energies, only from the first tick at which the limit engages.
+        """
         amp = np.asarray(amp, float).ravel()
         hz = np.asarray(hz, float).ravel()
         env = np.asarray(env, float).ravel()
         if not amp.size == hz.size == env.size:
             raise ValueError(f"amp, hz, env lengths {amp.size}, {hz.size}, {env.size}: "
                              "expected equal")
-        out = np.empty(amp.size * self.samples_per_tick)
-        n = self.samples_per_tick
-        for j, (a, f, e) in enumerate(zip(amp.tolist(), hz.tolist(), env.tolist())):
-            out[j * n:(j + 1) * n] = self.render_tick(a, f, e)
-        return out
+        n, spt, big_n = amp.size, self.samples_per_tick, self.window_n
+        if n == 0:
+            return np.zeros(0)
+        a = amp * env
+        bad = ~(np.isfinite(a) & np.isfinite(hz)) | (hz < 0.0)
+        a = np.where(bad, 0.0, a)
+        hz = np.where(bad, 0.0, hz)
+        two_pi = 2.0 * math.pi
+        dphi = two_pi * hz * self._dt                         # per-sample increment, per tick
+        start = np.empty(n)
+        start[0] = self.phase
+        np.cumsum(dphi[:-1] * spt, out=start[1:])
+        start[1:] += self.phase
+        np.fmod(start, two_pi, out=start)
+        x = a[:, None] * np.sin(start[:, None] + dphi[:, None] * np.arange(spt))
+        np.clip(x, -self.peak_limit_a, self.peak_limit_a, out=x)
+        self.phase = float(math.fmod(start[-1] + dphi[-1] * spt, two_pi))
+        sq = x * x
+
+        # history: the last (q + 1) ticks' worth of emitted squared samples, tick-aligned
+        q, r = divmod(big_n - 1, spt)
+        h = q + 1
+        ring = np.roll(self._sq, -self._pos)                 # chronological, oldest first
+        hist = np.zeros(h * spt)
+        m = min(ring.size, hist.size)
+        hist[hist.size - m:] = ring[ring.size - m:]
+        ext = np.vstack([hist.reshape(h, spt), sq])          # (h + n, spt)
+        blk = ext.sum(axis=1)
+        tail = ext[:, spt - r:].sum(axis=1) if r else np.zeros(h + n)
+        limit = self.rms_limit_a ** 2 * big_n
+        # with unit gains: energy of the N − 1 samples before each new tick
+        csum = np.concatenate([[0.0], np.cumsum(blk)])
+        kk = np.arange(h, h + n)
+        past = csum[kk] - csum[kk - q] + tail[kk - q - 1]
+        over = np.flatnonzero((blk[h:] > 0.0) & (blk[h:] > limit - np.maximum(past, 0.0)))
+        gain = np.ones(h + n)
+        if over.size:
+            k0 = h + int(over[0])
+            g2 = gain.tolist()                               # squared gains (1 so far)
+            b = blk.tolist()
+            t = tail.tolist()
+            s = float(sum(b[k0 - q:k0]))                     # Σ g² B over the last q ticks
+            for k in range(k0, h + n):
+                bk = b[k]
+                past_k = s + g2[k - q - 1] * t[k - q - 1]
+                budget = limit - (past_k if past_k > 0.0 else 0.0)
+                if bk > 0.0 and bk > budget:
+                    g2[k] = (budget if budget > 0.0 else 0.0) / bk
+                    self.limited += 1
+                if q:
+                    s += g2[k] * bk - g2[k - q] * b[k - q]
+            gain = np.sqrt(np.asarray(g2))
+            x *= gain[h:, None]
+            sq *= (gain[h:] ** 2)[:, None]
+        # the ring: the last N emitted squared samples
+        allsq = np.concatenate([ring, sq.ravel()])[-big_n:]
+        self._sq[:] = 0.0
+        self._sq[big_n - allsq.size:] = allsq
+        self._pos = 0
+        self._energy = float(self._sq.sum())
+        self._since_exact = 0
+        return x.ravel()
 
     def _push(self, sq: np.ndarray) -> None:
         n, pos = self.window_n, self._pos
