@@ -144,3 +144,11 @@ def test_replay_device_protocol(tmp_path):
 def test_read_error_type():
     with pytest.raises(ReplayError, match="cannot open"):
         read_replay_csv("/nonexistent/x.csv")
+
+
+def test_utf8_bom_and_spaces_are_accepted(tmp_path):
+    p = tmp_path / "bom.csv"
+    p.write_bytes(("\ufeff" + "t, emg_flexor, emg_extensor, pressure, contact_raw\n"
+                   "0.000, 0.1, 0.0, 0.0, 0.0\n0.001, 0.1, 0.0, 0.0, 0.0\n").encode("utf-8"))
+    d = read_replay_csv(p)
+    assert len(d) == 2 and d.emg_flexor[1] == 0.1

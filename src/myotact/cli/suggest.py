@@ -20,7 +20,7 @@ from myotact.config import Config, ConfigError
 
 def _read_csv(path: Path) -> tuple[list[np.ndarray], list[np.ndarray] | None]:
     try:
-        fh = open(path, newline="", encoding="utf-8")
+        fh = open(path, newline="", encoding="utf-8-sig")
     except OSError as exc:
         raise click.ClickException(f"{path}: cannot open ({exc.strerror})") from None
     with fh:

@@ -81,7 +81,7 @@ def read_replay_csv(path: str | Path, config: Config | None = None) -> ReplayDat
     path = Path(path)
     cols = input_columns(cfg)
     try:
-        fh = open(path, newline="", encoding="utf-8")
+        fh = open(path, newline="", encoding="utf-8-sig")
     except OSError as exc:
         raise ReplayError(f"{path}: cannot open ({exc.strerror})") from None
     with fh:
@@ -157,7 +157,7 @@ def read_replay_csv(path: str | Path, config: Config | None = None) -> ReplayDat
 
 def _data_lines(path: Path) -> list[int]:
     out = []
-    with open(path, newline="", encoding="utf-8") as fh:
+    with open(path, newline="", encoding="utf-8-sig") as fh:
         reader = csv.reader(fh)
         next(reader)
         for row in reader:
