@@ -14,7 +14,7 @@ GOOD = (0.5, 0.1, 1.5, 1.5)     # closing, grasp, palmar contact
 
 
 @pytest.mark.parametrize("channel", [0, 1, 2, 3])
-@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 1e9])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 1e9, None])
 @pytest.mark.parametrize("condition", ["standard", "tactile"])
 def test_bad_sample_gives_safe_tick(channel, bad, condition):
     rows = [GOOD] * 30

@@ -15,7 +15,7 @@ One tick k (dt = 1 ms), in this order:
    palmar contact, ``u_c ← u_c·exp(−K·p)``;
 8. ``motor = u_c − u_o``.
 
-Fault (any input NaN, ±inf or beyond ±``INPUT_LIMIT_V``; a non-finite ``t``): the command of
+Fault (any input NaN, None, ±inf or beyond ±``INPUT_LIMIT_V``; a non-finite ``t``): the command of
 the tick is the safe state —
 ``s``, ``u``, ``motor``, tactor all 0, contact none, ``fault = 1`` — and never an exception.
 No block's state is poisoned: every input channel is replaced by its last good value (0 before
@@ -44,6 +44,13 @@ __all__ = ["Controller", "resolve_condition", "INPUT_LIMIT_V"]
 _PALMAR = int(ContactSide.PALMAR)
 
 _NONE = int(ContactSide.NONE)
+
+
+def _usable(x) -> bool:
+    try:
+        return -INPUT_LIMIT_V < x < INPUT_LIMIT_V
+    except TypeError:
+        return False
 
 
 def resolve_condition(condition: str | Condition) -> Condition:
@@ -128,8 +135,12 @@ class Controller:
         last = self._last
         lim = INPUT_LIMIT_V
         # a chained comparison is False for NaN, so this also catches NaN and ±inf
-        if (-lim < ef < lim and -lim < ex < lim and -lim < p < lim and -lim < v < lim
-                and t - t == 0.0):
+        try:
+            good = (-lim < ef < lim and -lim < ex < lim and -lim < p < lim and -lim < v < lim
+                    and t - t == 0.0)
+        except TypeError:                       # None or a non-number: a missing sample
+            good = False
+        if good:
             fault = False
             last[0] = ef
             last[1] = ex
@@ -137,7 +148,7 @@ class Controller:
             last[3] = v
         else:
             fault = True
-            ef, ex, p, v = (x if -lim < x < lim else last[i]
+            ef, ex, p, v = (float(x) if _usable(x) else last[i]
                             for i, x in enumerate((ef, ex, p, v)))
             last[0], last[1], last[2], last[3] = ef, ex, p, v
 
