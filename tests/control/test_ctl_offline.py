@@ -109,3 +109,14 @@ def test_offline_equals_online_hypothesis(p, opening, lowpass, refractory, windo
     fast, slow, u_open = online(cfg, "tactile", np.full(n, 0.3), ex, p, np.full(n, 1.5))
     ev = detect_slips(p, cfg, u_open=u_open)
     assert np.array_equal(ev.fast, fast) and np.array_equal(ev.slow, slow)
+
+
+def test_empty_and_tiny_signals():
+    cfg = env_config()
+    for p in ([], [2.0], [2.0, 0.0]):
+        ev = detect_slips(np.array(p), cfg)
+        assert ev.fast.dtype == np.int64 and ev.slow.size == 0
+    assert detect_slips(np.array([2.0, 0.0]), env_config(pressure={"lowpass_hz": 0.0})).fast \
+        .tolist() == [1]
+    with pytest.raises(ValueError, match="u_open has 1 samples"):
+        detect_slips(np.array([1.0, 2.0]), cfg, u_open=np.array([0.0]))

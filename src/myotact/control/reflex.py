@@ -160,7 +160,8 @@ def detect_slips(pressure, config: Config | None = None, *, u_open=None,
     if n > w:
         slow[w:] = slow_candidate(pf[w:] - pf[:-w], rc.p_slow_v)
     cand = fast | slow
-    cand[0] = False
+    if n:
+        cand[0] = False
 
     # Ticks where the arming input changes: ev = 0 opening, 1 grasp (not opening), -1 neither.
     ev = np.where(opening, 0, np.where(grasp, 1, -1))
