@@ -47,3 +47,20 @@ def test_control_imports_no_io_or_simulation_package():
     r = subprocess.run([sys.executable, "-c", code], env={"PYTHONPATH": str(src)},
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_pickle_and_deepcopy_mid_run_continue_identically(rng):
+    """Study workers may ship a controller to another process: its state travels with it."""
+    import copy
+    import pickle
+    from myotact.config import Config
+    rows = [tuple(r) for r in np.column_stack([rng.normal(0, 1, 1200), rng.normal(0, 1, 1200),
+                                               1.2 - np.linspace(0, 1, 1200),
+                                               np.full(1200, 1.5)])]
+    ctrl = Controller(Config.default().replace(emg={"notch_hz": 50.0}), "tactile")
+    run_frames(ctrl, rows[:600])
+    clone = pickle.loads(pickle.dumps(ctrl))
+    twin = copy.deepcopy(ctrl)
+    a = run_frames(ctrl, rows[600:], t0=0.6)
+    assert run_frames(clone, rows[600:], t0=0.6) == a
+    assert run_frames(twin, rows[600:], t0=0.6) == a

@@ -81,6 +81,13 @@ class Controller:
         self.slip = SlipDetector(cfg.reflex)
         self.pulse = ReflexPulse(cfg.reflex) if self.condition.reflexes else None
         self.over_grasp = OverGrasp(cfg.reflex) if self.condition.reflexes else None
+        self._bind()
+        self.reset()
+
+    _BOUND = ("_env_f", "_env_x", "_p_step", "_norm_step", "_law_step", "_contact_step",
+              "_grasp_step", "_slip_step")
+
+    def _bind(self) -> None:
         # per-tick functions of the blocks, bound once (their state stays in the blocks)
         ch = self.envelope.channels
         self._env_f = ch[0].step if self.envelope.enabled else None
@@ -91,7 +98,13 @@ class Controller:
         self._contact_step = self.contact.step
         self._grasp_step = self.grasp.step
         self._slip_step = self.slip.step
-        self.reset()
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k not in self._BOUND}
+
+    def __setstate__(self, state) -> None:
+        self.__dict__.update(state)
+        self._bind()
 
     # -- state ------------------------------------------------------------------------------
     def reset(self) -> None:

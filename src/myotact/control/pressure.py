@@ -58,6 +58,13 @@ class PressureFilter:
     def process(self, p: np.ndarray) -> np.ndarray:
         return self.cascade.process(p)
 
+    def __getstate__(self):
+        return self.cascade
+
+    def __setstate__(self, cascade) -> None:
+        self.cascade = cascade
+        self.step = cascade.step
+
 
 class GraspDetector:
     """Grasp iff ``p ≥ p_grasp_v``; ``ticks`` = ticks since the onset of the current run

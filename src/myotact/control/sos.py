@@ -76,6 +76,10 @@ class SosChain:
     def reset(self) -> None:
         self._put([0.0] * (2 * self._n))
 
+    def __reduce__(self):
+        # the generated functions cannot be pickled: rebuild them, with the state
+        return (_restore, (type(self), self.stages, self.rectify, self._get()))
+
     def process(self, x) -> np.ndarray:
         """Filter a 1-D block with :func:`scipy.signal.sosfilt`, carrying the state."""
         y = np.array(x, dtype=float)
@@ -108,6 +112,13 @@ class SosCascade(SosChain):
     @property
     def sos(self) -> np.ndarray:
         return self.stages[0]
+
+
+def _restore(cls, stages, rectify, state):
+    obj = SosChain.__new__(cls)
+    SosChain.__init__(obj, stages, rectify)
+    obj._put(list(state))
+    return obj
 
 
 def _generate(stages, rectify: bool):
