@@ -23,7 +23,7 @@ import numpy as np
 from myotact.config import Config
 from myotact.control import Controller
 from myotact.devices.replay import (example_signals, read_replay_csv, replay_arrays,
-                                    write_input_csv, write_replay_csv)
+                                    replay_file, write_input_csv, write_replay_csv)
 from myotact.signals import SensorFrame
 
 
@@ -80,13 +80,18 @@ def main() -> None:
                 t2 = time.perf_counter()
                 write_replay_csv(dst, frames)
                 t3 = time.perf_counter()
+                del frames
+                t4 = time.perf_counter()
+                replay_file(src, dst, cfg, condition)      # what `myotact replay` runs
+                t5 = time.perf_counter()
                 for k, v in (("read", t1 - t0), ("control", t2 - t1), ("write", t3 - t2),
-                             ("total", t3 - t0)):
+                             ("total", t5 - t4)):
                     best[k] = min(best[k], v)
             us = {k: v / n * 1e6 for k, v in best.items()}
             print(f"replay {condition:8s}: {us['total']:5.1f} µs/tick incl. CSV I/O "
-                  f"(read {us['read']:.1f}, controller {us['control']:.1f}, "
-                  f"write {us['write']:.1f}); best of {args.repeat}")
+                  f"(replay_file, streaming; parts measured apart: read {us['read']:.1f}, "
+                  f"controller {us['control']:.1f}, write {us['write']:.1f}); "
+                  f"best of {args.repeat}")
     print()
     env_cfg = cfg.replace(emg={"envelope": False})
     env_data = type(data)(data.t, *__import__("myotact.control", fromlist=["EnvelopeFilter"])

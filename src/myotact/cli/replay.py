@@ -28,13 +28,11 @@ def replay(input_csv: str, output_csv: str, condition: str, config_path: str | N
     except ConfigError as exc:
         raise click.ClickException(str(exc)) from None
     try:
-        frames = replay_file(input_csv, output_csv, cfg, condition)
+        summary = replay_file(input_csv, output_csv, cfg, condition)
     except ReplayError as exc:
         raise click.ClickException(str(exc)) from None
     except OSError as exc:
         raise click.ClickException(f"{exc.filename}: {exc.strerror}") from None
-    n_fault = sum(f.fault for f in frames)
-    n_fast = sum(f.fast_slip for f in frames)
-    n_slow = sum(f.slow_slip for f in frames)
-    click.echo(f"{len(frames)} ticks replayed ({condition}): {n_fast} fast and {n_slow} slow "
-               f"slips detected, {n_fault} fault ticks -> {output_csv}", err=True)
+    click.echo(f"{summary.ticks} ticks replayed ({condition}): {summary.fast_slips} fast and "
+               f"{summary.slow_slips} slow slips detected, {summary.faults} fault ticks -> "
+               f"{output_csv}", err=True)

@@ -32,7 +32,7 @@ from myotact.signals import (REPLAY_OUTPUT_COLUMNS, TICK_S, CommandFrame, Contac
                              SensorFrame)
 
 __all__ = ["ReplayError", "ReplayData", "ReplayDevice", "input_columns", "read_replay_csv",
-           "write_replay_csv", "replay_arrays", "replay_file", "example_signals",
+           "write_replay_csv", "replay_arrays", "iter_replay", "replay_file", "ReplaySummary", "example_signals",
            "RATE_TOLERANCE_S"]
 
 #: Largest accepted deviation of a row's time step from the 1 ms tick, s.
@@ -166,9 +166,9 @@ def _data_lines(path: Path) -> list[int]:
     return out
 
 
-def replay_arrays(data: ReplayData, config: Config | None = None,
-                  condition: str | Condition = "standard") -> list[CommandFrame]:
-    """The command frames of the controller run tick by tick on ``data``."""
+def iter_replay(data: ReplayData, config: Config | None = None,
+                condition: str | Condition = "standard"):
+    """Yield the command frame of each tick of the controller run on ``data``."""
     cfg = config or Config.default()
     t = data.t
     ef, ex = data.emg_flexor, data.emg_extensor
@@ -183,31 +183,55 @@ def replay_arrays(data: ReplayData, config: Config | None = None,
             env[~(np.abs(ex) < INPUT_LIMIT_V), 1] = np.nan
         ef, ex = env[:, 0], env[:, 1]
         cfg = cfg.replace(emg={"envelope": False})
-    ctrl = Controller(cfg, condition)
-    step = ctrl.step
-    return [step(SensorFrame(a, b, c, d, e)) for a, b, c, d, e in zip(
-        t.tolist(), ef.tolist(), ex.tolist(), data.pressure.tolist(), data.contact_raw.tolist())]
+    step = Controller(cfg, condition).step
+    for a, b, c, d, e in zip(t.tolist(), ef.tolist(), ex.tolist(), data.pressure.tolist(),
+                             data.contact_raw.tolist()):
+        yield step(SensorFrame(a, b, c, d, e))
 
 
-def write_replay_csv(path: str | Path, frames: list[CommandFrame]) -> None:
-    """Write command frames as the replay output CSV (``REPLAY_OUTPUT_COLUMNS``)."""
-    labels = _LABELS
+def replay_arrays(data: ReplayData, config: Config | None = None,
+                  condition: str | Condition = "standard") -> list[CommandFrame]:
+    """The command frames of the controller run tick by tick on ``data``."""
+    return list(iter_replay(data, config, condition))
+
+
+def _row(c: CommandFrame, labels=_LABELS) -> str:
+    return (f"{c.t!r},{c.s_flexor!r},{c.s_extensor!r},{c.u_close!r},{c.u_open!r},{c.motor!r},"
+            f"{labels[c.contact_side]},{c.contact_x!r},{c.tactor_amp!r},{c.tactor_hz!r},"
+            f"{c.tactor_env!r},{c.fast_slip},{c.slow_slip}\n")
+
+
+def write_replay_csv(path: str | Path, frames) -> None:
+    """Write command frames (any iterable) as the replay output CSV (``REPLAY_OUTPUT_COLUMNS``)."""
     with open(path, "w", newline="", encoding="utf-8") as fh:
         fh.write(",".join(REPLAY_OUTPUT_COLUMNS) + "\n")
-        fh.writelines([
-            f"{c.t!r},{c.s_flexor!r},{c.s_extensor!r},{c.u_close!r},{c.u_open!r},{c.motor!r},"
-            f"{labels[c.contact_side]},{c.contact_x!r},{c.tactor_amp!r},{c.tactor_hz!r},"
-            f"{c.tactor_env!r},{c.fast_slip},{c.slow_slip}\n"
-            for c in frames])
+        fh.writelines(map(_row, frames))
+
+
+@dataclass(frozen=True)
+class ReplaySummary:
+    ticks: int
+    fast_slips: int
+    slow_slips: int
+    faults: int
 
 
 def replay_file(input_path: str | Path, output_path: str | Path, config: Config | None = None,
-                condition: str | Condition = "standard") -> list[CommandFrame]:
-    """Read, replay and write; returns the command frames."""
+                condition: str | Condition = "standard") -> ReplaySummary:
+    """Read, replay and write, streaming (no list of frames is kept); returns the counts."""
     data = read_replay_csv(input_path, config)
-    frames = replay_arrays(data, config, condition)
-    write_replay_csv(output_path, frames)
-    return frames
+    counts = [0, 0, 0, 0]
+
+    def counted(frames):
+        for c in frames:
+            counts[0] += 1
+            counts[1] += c.fast_slip
+            counts[2] += c.slow_slip
+            counts[3] += c.fault
+            yield c
+
+    write_replay_csv(output_path, counted(iter_replay(data, config, condition)))
+    return ReplaySummary(*counts)
 
 
 class ReplayDevice:
