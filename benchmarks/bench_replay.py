@@ -101,22 +101,28 @@ def main() -> None:
     for label, c, dd in (("raw sEMG, envelope per tick", cfg, data),
                          ("envelopes in (envelope off)", env_cfg, env_data)):
         for condition in ("standard", "tactile"):
-            us = step_costs(c, condition, dd)
+            # the quietest of `repeat` runs (lowest median): a shared machine preempts
+            us = min((step_costs(c, condition, dd) for _ in range(args.repeat)),
+                     key=lambda a: float(np.median(a)))
             print(f"step alone, {label}, {condition:8s}: p50 {np.percentile(us, 50):.2f} µs, "
                   f"p99 {np.percentile(us, 99):.2f} µs, mean {us.mean():.2f} µs")
     # block-wise vs per-tick envelope, same run
     from myotact.control import EnvelopeFilter
     x = np.column_stack([data.emg_flexor, data.emg_extensor])
-    t0 = time.perf_counter()
-    EnvelopeFilter(cfg).process(x)
-    t1 = time.perf_counter()
-    f = EnvelopeFilter(cfg)
-    st = f.step
-    for a, b in x.tolist():
-        st(a, b)
-    t2 = time.perf_counter()
-    print(f"\nenvelope: block-wise {(t1 - t0) / n * 1e6:.2f} µs/tick, per tick "
-          f"{(t2 - t1) / n * 1e6:.2f} µs/tick (ratio {(t2 - t1) / (t1 - t0):.0f}x)")
+    block, tick = [], []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        EnvelopeFilter(cfg).process(x)
+        t1 = time.perf_counter()
+        st = EnvelopeFilter(cfg).step
+        for a, b in x.tolist():
+            st(a, b)
+        t2 = time.perf_counter()
+        block.append(t1 - t0)
+        tick.append(t2 - t1)
+    print(f"\nenvelope: block-wise {min(block) / n * 1e6:.2f} µs/tick, per tick "
+          f"{min(tick) / n * 1e6:.2f} µs/tick (ratio {min(tick) / min(block):.0f}x, best of "
+          f"{args.repeat})")
 
 
 if __name__ == "__main__":
