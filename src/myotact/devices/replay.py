@@ -279,7 +279,8 @@ class ReplayDevice:
 def example_signals(duration_s: float = 8.0, seed: int = 0) -> ReplayData:
     """A synthetic recording of one grasp, raw sEMG at 1 kHz, for trying ``myotact replay``.
 
-    Rest; a flexion burst closes the hand; a palmar contact near the fingertip; the pressure
+    Rest with a brief dorsal touch (s = 0.8); a flexion burst closes the hand; a palmar contact
+    near the fingertip (s = 0.42); the pressure
     rises past the grasp threshold; a fast slip (the pressure drops by half in 15 ms) and a slow
     one (the force sags by 60 % over 0.8 s); an extension burst opens the hand and the pressure falls to 0.
     sEMG: Gaussian noise band-limited to 20–450 Hz, its amplitude following the activation,
@@ -312,6 +313,7 @@ def example_signals(duration_s: float = 8.0, seed: int = 0) -> ReplayData:
     pressure = 5.0 * 1e3 / (1e3 + r_s) + rng.normal(0, 0.003, n)
 
     contact = np.where((frac > 0.22) & (frac < 0.88), 0.5 + 4.0 * 0.42, 0.0)   # palmar, s=0.42
+    contact = np.where((frac > 0.05) & (frac < 0.09), 0.5 + 4.0 * 0.8, contact)  # dorsal touch
     contact = contact + rng.normal(0, 0.005, n)
     return ReplayData(t, emg_f, emg_x, pressure, contact)
 
