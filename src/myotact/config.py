@@ -152,6 +152,57 @@ class BenchConfig:
     """Keys of the MuJoCo bench (myotact.bench)."""
 
     # --- bench keys ---
+    # hand and arm (SensorHand Speed-like; docs/bench.md)
+    finger_speed_m_s: float = key(0.30, "m/s", "fingertip speed at full motor command (|motor| = 1)",
+                                  lo=0.0, lo_open=True, hi=2.0)
+    grip_force_max_n: float = key(100.0, "N", "grip force at motor stall, at the nominal lever "
+                                  "grip_lever_m", lo=0.0, lo_open=True, hi=500.0)
+    grip_lever_m: float = key(0.12, "m", "effective lever converting grip_force_max_n to the "
+                              "motor's stall torque (finger lever plus the coupled thumb's)", lo=0.01, hi=0.5)
+    stall_travel_rad: float = key(0.40, "rad", "set-point lead over the finger angle at which the "
+                                  "motor reaches its stall torque (grip stiffness; also the wind-up "
+                                  "limit)", lo=0.001, hi=1.0)
+    counterweight_fraction: float = key(0.8, "1", "share of the hand's weight carried by the "
+                                        "counterweight (400 g of 500 g)", lo=0.0, hi=1.0)
+    wrist_weld_timeconst_s: float = key(0.02, "s", "time constant of the soft weld of the hand to "
+                                        "the arm's target pose (larger = softer wrist)",
+                                        lo=0.002, hi=1.0)
+    # contact physics
+    pad_friction: float = key(0.8, "1", "sliding friction of the finger and thumb pads (silicone "
+                              "over fabric on aluminium)", lo=0.0, lo_open=True, hi=3.0)
+    bin_friction: float = key(0.4, "1", "sliding friction of the bins", lo=0.0, hi=3.0)
+    object_friction: float = key(0.5, "1", "sliding friction of the cylinder against the bins "
+                                 "and plate (the pads' friction wins against the hand)",
+                                 lo=0.0, hi=3.0)
+    object_mass_kg: float = key(0.1018, "kg", "mass of the aluminium cylinder (2700 kg/m³ · "
+                                "π·0.01²·0.12 m³)", lo=0.005, hi=2.0)
+    impratio: float = key(10.0, "1", "MuJoCo impratio: frictional/normal impedance ratio "
+                          "(removes grasp creep at no cost)", lo=1.0, hi=100.0)
+    noslip_iterations: int = key(0, "1", "MuJoCo noslip iterations (0 = off; 3 also removes "
+                                 "creep, about 15 % slower)", lo=0, hi=50)
+    object_jitter_m: float = key(0.002, "m", "SD of the experimenter's placement of the object "
+                                 "in the start bin (drawn from the seed at reset)", lo=0.0, hi=0.01)
+    # thumb pressure sensor: divider V = supply·R_ref/(R_ref + R_s), R_s = min(R_open, R_1N·F^-α)
+    supply_v: float = key(5.0, "V", "divider supply voltage", lo=0.0, lo_open=True, hi=24.0)
+    r_ref_ohm: float = key(1000.0, "Ohm", "divider reference resistor", lo=1.0, hi=1e7)
+    r_open_ohm: float = key(1e6, "Ohm", "sensor resistance without load", lo=1.0, hi=1e9)
+    r_1n_ohm: float = key(1e4, "Ohm", "sensor resistance at 1 N", lo=1.0, hi=1e9)
+    pressure_alpha: float = key(1.0, "1", "power-law exponent of R_s(F)", lo=0.05, hi=5.0)
+    pressure_noise_v: float = key(0.004, "V", "SD of the pressure signal's white noise",
+                                  lo=0.0, hi=1.0)
+    # contact-location strip
+    strip_min_force_n: float = key(0.05, "N", "force that closes the strip's air gap; less reads "
+                                   "as no contact (0 V)", lo=0.0, hi=10.0)
+    contact_noise_v: float = key(0.004, "V", "SD of the contact signal's white noise (while "
+                                 "touched)", lo=0.0, hi=1.0)
+    # acquisition
+    adc_bits: int = key(12, "bit", "ADC resolution; 0 = no quantisation", lo=0, hi=24)
+    adc_lo_v: float = key(0.0, "V", "ADC input range, low end", lo=-10.0, hi=10.0)
+    adc_hi_v: float = key(5.0, "V", "ADC input range, high end", lo=-10.0, hi=10.0)
+    # failure injection (a study's failed-sensor case): a failed sensor reads 0 V, like an open
+    # circuit pulled down
+    pressure_failed: bool = key(False, "-", "the thumb pressure sensor is broken (reads 0 V)")
+    contact_failed: bool = key(False, "-", "the contact-location strip is broken (reads 0 V)")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,478 @@
+"""The bench: the MuJoCo scene of hand, fabric sensors, cylinder, bins and force plate.
+
+    bench = Bench(Config.default(), seed=1)
+    bench.reset()                                  # object upright in the start bin, hand open
+    bench.set_wrist_target(pos, quat)              # the participant's arm (soft weld)
+    bench.set_motor(0.5)                           # net motor command, −1 (open) .. 1 (close)
+    bench.step()                                   # 1 ms
+    pressure_v, contact_v = bench.sensor_volts()   # what the controller sees
+    bench.truth()                                  # motion capture and force plate (recording, scoring)
+    bench.proprioception()                         # what the person senses of their own arm and hand
+
+The per-tick path (``set_motor``, ``step``, ``sensor_volts``) reads touch sensors declared in the
+model (``sensordata``) and does a few float operations; nothing scans contacts in Python.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from myotact.bench import geometry as geo
+from myotact.bench.handgen import HandShape, strip_axis, strip_site_table
+from myotact.bench.scene import build_spec, motor_constants
+from myotact.bench.sensors import strip_s
+from myotact.config import Config
+from myotact.signals import ContactSide
+
+__all__ = ["Bench", "Truth", "BenchProprioception", "TrueContact", "BenchError"]
+
+_NOISE_BLOCK = 4096
+_WARNING_NAMES = tuple(sorted((n for n in dir(mujoco.mjtWarning) if n.startswith("mjWARN_")),
+                              key=lambda n: int(getattr(mujoco.mjtWarning, n))))
+
+
+class BenchError(RuntimeError):
+    """The simulation became invalid (non-finite state) or was given an invalid input."""
+
+
+@dataclass(slots=True)
+class Truth:
+    """Ground truth of one instant: motion capture and force plate (recording and scoring only)."""
+
+    t: float
+    object_pos: np.ndarray        # m, world
+    object_quat: np.ndarray       # w, x, y, z
+    aperture_m: float             # fingertip to thumb tip
+    plate_force_n: float          # vertical force on the force plate, tared (+ = pushing down)
+    load_cells_n: np.ndarray      # the four load cells (tared), N; order load_cell_1..4
+    pressure_force_n: float       # normal force on the thumb pressure pad
+    strip_force_n: float          # total normal force on the contact-location strip
+    strip_s: float                # force-weighted strip coordinate (nan without contact)
+    palmar_force_n: float
+    dorsal_force_n: float
+    finger_angle_rad: float
+    motor_torque_nm: float
+
+
+@dataclass(slots=True)
+class BenchProprioception:
+    """What a person senses of their own arm and hand (no object state)."""
+
+    t: float
+    wrist_pos: np.ndarray         # actual wrist (hand body origin) position, m
+    wrist_quat: np.ndarray
+    wrist_force_n: np.ndarray     # force the hand exerts on the arm through the wrist, N (world)
+    finger_speed_m_s: float       # fingertip speed, + closing (the motor's sound)
+    motor_sound: float            # |finger speed| / speed at full command, 0..1
+    stalled: bool                 # motor driven, fingers (almost) not moving
+
+
+@dataclass(frozen=True, slots=True)
+class TrueContact:
+    """One contact on the hand, from MuJoCo's contact list (diagnostics and tests)."""
+
+    hand_geom: str
+    other_geom: str
+    pos: np.ndarray               # world, m
+    normal_force_n: float
+    side: ContactSide             # for finger contacts: palmar or dorsal; NONE elsewhere
+    x: float                      # strip x (0 proximal .. 1 distal) for finger contacts, else nan
+
+
+class Bench:
+    """The simulated bench; deterministic for a seed (noise and object placement)."""
+
+    def __init__(self, config: Config | None = None, seed: int = 0) -> None:
+        self.config = Config.default() if config is None else config
+        cfg = self.config.bench
+        if not cfg.adc_lo_v < cfg.adc_hi_v:
+            raise ValueError(f"[bench] adc_lo_v = {cfg.adc_lo_v} must be below adc_hi_v = "
+                             f"{cfg.adc_hi_v}")
+        self.seed = seed
+        self._rng = np.random.default_rng(seed)
+        shape = HandShape()
+        _, u, self.finger_length_m = strip_axis(shape)
+        self._strip_u = np.array([u[0], u[1], 0.0])
+        self.spec = build_spec(cfg, finger_length_m=self.finger_length_m)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._mc = motor_constants(cfg, self.finger_length_m)
+        self._omega_max = self._mc["omega_max"]
+        self._travel = cfg.stall_travel_rad
+
+        def adr(name: str) -> int:
+            return int(m.sensor_adr[m.sensor(name).id])
+
+        self._i_pressure = adr("thumb_pressure")
+        table = strip_site_table(shape)
+        names = list(table)
+        i0 = adr(names[0])
+        if [adr(n) for n in names] != list(range(i0, i0 + len(names))):
+            raise BenchError("strip touch sensors are not contiguous in sensordata")
+        self._strip = slice(i0, i0 + len(names))
+        s_tip = self.config.contact.s_tip
+        self._strip_side = np.array([1 if table[n][0] == "palmar" else 2 for n in names])
+        self._strip_x = np.array([table[n][1] for n in names])
+        self._strip_coord = np.array([strip_s(table[n][0], table[n][1], s_tip) for n in names])
+        self._n_palmar = int(np.sum(self._strip_side == 1))
+        self._i_fangle = adr("finger_angle")
+        self._i_fspeed = adr("finger_speed")
+        self._i_torque = adr("motor_torque")
+        self._i_ftip = adr("finger_tip_pos")
+        self._i_ttip = adr("thumb_tip_pos")
+        self._i_wpos = adr("wrist_pos")
+        self._i_wquat = adr("wrist_quat")
+        self._i_pforce = adr("plate_force")
+        self._i_ptorque = adr("plate_torque")
+        self._i_opos = adr("object_pos")
+        self._i_oquat = adr("object_quat")
+        self._qadr_finger = int(m.jnt_qposadr[m.joint("finger_hinge").id])
+        self._qadr_thumb = int(m.jnt_qposadr[m.joint("thumb_hinge").id])
+        self._qadr_hand = int(m.jnt_qposadr[m.joint("hand_free").id])
+        self._qadr_obj = int(m.jnt_qposadr[m.joint("cylinder_free").id])
+        self._vadr_obj = int(m.jnt_dofadr[m.joint("cylinder_free").id])
+        self._weld_id = int(m.equality("wrist_weld").id)
+        self._finger_body = int(m.body("finger").id)
+        self._hand_bodies = {int(m.body(b).id) for b in ("hand", "finger", "thumb")}
+        self._plate_cells = np.array([m.geom(f"load_cell_{i}").pos[:2] for i in range(1, 5)]) \
+            - m.body("force_plate").pos[:2]
+        self.geometry = self._make_geometry()
+        # sensor model constants, as Python floats for the per-tick path
+        self._sup = cfg.supply_v
+        self._rref = cfg.r_ref_ohm
+        self._ropen = cfg.r_open_ohm
+        self._r1n = cfg.r_1n_ohm
+        self._alpha = cfg.pressure_alpha
+        self._pn = cfg.pressure_noise_v
+        self._cn = cfg.contact_noise_v
+        self._fmin = max(cfg.strip_min_force_n, 1e-9)
+        self._vlo = self.config.contact.v_lo
+        self._vspan = self.config.contact.v_hi - self.config.contact.v_lo
+        self._alo, self._ahi = cfg.adc_lo_v, cfg.adc_hi_v
+        self._astep = (cfg.adc_hi_v - cfg.adc_lo_v) / ((1 << cfg.adc_bits) - 1) \
+            if cfg.adc_bits > 0 else 0.0
+        self._pfail, self._cfail = cfg.pressure_failed, cfg.contact_failed
+        self._noise = np.empty((0, 2))
+        self._k = 0
+        self._motor = 0.0
+        self._renderers: dict = {}
+        self._tare_force, self._tare_torque = self._measure_tare()
+        self.reset()
+
+    # ------------------------------------------------------------------------------------
+    def _make_geometry(self) -> geo.Geometry:
+        d = mujoco.MjData(self.model)
+        mujoco.mj_kinematics(self.model, d)
+        open_ap = float(np.linalg.norm(d.site("finger_tip").xpos - d.site("thumb_tip").xpos))
+        return geo.nominal_geometry(finger_length_m=self.finger_length_m,
+                                    open_aperture_m=open_ap,
+                                    closing_speed_m_s=self.config.bench.finger_speed_m_s)
+
+    def _measure_tare(self):
+        """Force plate reading with nothing on it (plate and bins only)."""
+        m = self.model
+        d = mujoco.MjData(m)
+        d.qpos[self._qadr_obj:self._qadr_obj + 3] = (1.5, 1.5, 0.2)   # object far away
+        d.qpos[self._qadr_hand:self._qadr_hand + 3] = (-1.5, 1.5, 1.5)
+        d.mocap_pos[0] = (-1.5, 1.5, 1.5)
+        mujoco.mj_forward(m, d)
+        sd = d.sensordata
+        return (sd[self._i_pforce:self._i_pforce + 3].copy(),
+                sd[self._i_ptorque:self._i_ptorque + 3].copy())
+
+    # -- the API --------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def reset(self) -> None:
+        """Object upright in the start bin (placement jitter from the seed), hand open at home."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        g = self.geometry
+        jit = self.config.bench.object_jitter_m
+        dxy = self._rng.normal(0.0, jit, 2) if jit > 0 else np.zeros(2)
+        r = float(np.hypot(*dxy))
+        if r > 0.005:                      # the object stands free in the bin (6 mm play)
+            dxy *= 0.005 / r
+        obj = g.object_start_pos + np.array([dxy[0], dxy[1], 0.0])
+        d.qpos[self._qadr_obj:self._qadr_obj + 3] = obj
+        d.qpos[self._qadr_obj + 3:self._qadr_obj + 7] = (1.0, 0.0, 0.0, 0.0)
+        d.qpos[self._qadr_hand:self._qadr_hand + 3] = g.home_pos
+        d.qpos[self._qadr_hand + 3:self._qadr_hand + 7] = g.hand_quat
+        d.mocap_pos[0] = g.home_pos
+        d.mocap_quat[0] = g.hand_quat
+        d.ctrl[:] = 0.0
+        d.act[:] = 0.0
+        self._motor = 0.0
+        mujoco.mj_forward(m, d)
+        # let the object settle on the bin floor, then start the clock
+        mujoco.mj_step(m, d, 200)
+        d.time = 0.0
+        mujoco.mj_forward(m, d)
+
+    def set_wrist_target(self, pos, quat=None) -> None:
+        """Move the arm: target pose of the wrist (m, world; quaternion w, x, y, z).
+
+        The hand follows through a soft weld. Move it smoothly (a person's arm does): a jump of
+        centimetres in one tick flings whatever the hand touches.
+        """
+        d = self.data
+        p0, p1, p2 = pos
+        if not (math.isfinite(p0) and math.isfinite(p1) and math.isfinite(p2)):
+            raise ValueError(f"wrist target position {pos!r}: expected 3 finite numbers (m)")
+        d.mocap_pos[0] = (p0, p1, p2)
+        if quat is not None:
+            w, x, y, z = quat
+            n = math.sqrt(w * w + x * x + y * y + z * z)
+            if not (n > 1e-9 and math.isfinite(n)):
+                raise ValueError(f"wrist target quaternion {quat!r}: expected a finite non-zero "
+                                 "quaternion (w, x, y, z)")
+            d.mocap_quat[0] = (w / n, x / n, y / n, z / n)
+
+    def set_motor(self, motor: float) -> None:
+        """Net motor command, −1 (open at full speed) .. 1 (close at full speed); NaN → 0.
+
+        The motor drives the set-point of the finger at ``motor × omega_max``; against an
+        object the set-point leads the finger by at most ``stall_travel_rad`` (the motor stalls
+        at its maximum torque rather than winding up), and at zero command the gearbox holds.
+        """
+        if not motor == motor:       # NaN: the safe state
+            motor = 0.0
+        elif motor > 1.0:
+            motor = 1.0
+        elif motor < -1.0:
+            motor = -1.0
+        self._motor = motor
+        d = self.data
+        d.ctrl[0] = motor * self._omega_max
+        if motor > 0.0:
+            q = d.qpos[self._qadr_finger]
+            a = d.act[0]
+            if a > q + self._travel:       # stalled: no wind-up beyond the stall torque
+                d.act[0] = q + self._travel
+            elif a < q:                    # reversing: the motor drives from where it is
+                d.act[0] = q
+        elif motor < 0.0:
+            q = d.qpos[self._qadr_finger]
+            a = d.act[0]
+            if a < q - self._travel:
+                d.act[0] = q - self._travel
+            elif a > q:
+                d.act[0] = q
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` ticks of 1 ms."""
+        mujoco.mj_step(self.model, self.data, n)
+
+    def sensor_volts(self) -> tuple[float, float]:
+        """``(pressure_v, contact_v)`` as the ADC reads them: divider and strip, noise, 12 bit."""
+        sd = self.data.sensordata
+        k = self._k
+        if k >= len(self._noise):
+            self._noise = self._rng.standard_normal((_NOISE_BLOCK, 2))
+            k = 0
+        self._k = k + 1
+        nz = self._noise[k]
+        # thumb pressure through the divider
+        if self._pfail:
+            p = 0.0
+        else:
+            f = sd[self._i_pressure]
+            r_s = self._ropen
+            if f > 0.0:
+                r = self._r1n * f ** -self._alpha
+                if r < r_s:
+                    r_s = r
+            p = self._sup * self._rref / (self._rref + r_s) + self._pn * nz[0]
+            p = self._adc(p)
+        # contact-location strip: force-weighted mean strip coordinate
+        c = 0.0
+        if not self._cfail:
+            fs = sd[self._strip]
+            ftot = fs.sum()
+            if ftot >= self._fmin:
+                s = float(fs @ self._strip_coord) / ftot
+                c = self._adc(self._vlo + s * self._vspan + self._cn * nz[1])
+        return p, c
+
+    def _adc(self, v: float) -> float:
+        lo, hi = self._alo, self._ahi
+        if v <= lo:
+            return lo
+        if v >= hi:
+            return hi
+        st = self._astep
+        if st:
+            return lo + round((v - lo) / st) * st
+        return v
+
+    def truth(self) -> Truth:
+        """Motion capture, force plate and true sensor forces (recording and scoring ONLY)."""
+        sd = self.data.sensordata
+        fs = sd[self._strip]
+        ftot = float(fs.sum())
+        fp = float(fs[:self._n_palmar].sum())
+        fz, mx, my = self._plate()
+        cells = fz / 4.0 + mx * self._plate_cells[:, 1] / (4 * self._plate_cells[0, 1] ** 2) \
+            - my * self._plate_cells[:, 0] / (4 * self._plate_cells[0, 0] ** 2)
+        return Truth(
+            t=float(self.data.time),
+            object_pos=sd[self._i_opos:self._i_opos + 3].copy(),
+            object_quat=sd[self._i_oquat:self._i_oquat + 4].copy(),
+            aperture_m=float(np.linalg.norm(sd[self._i_ftip:self._i_ftip + 3]
+                                            - sd[self._i_ttip:self._i_ttip + 3])),
+            plate_force_n=fz,
+            load_cells_n=cells,
+            pressure_force_n=float(sd[self._i_pressure]),
+            strip_force_n=ftot,
+            strip_s=float(fs @ self._strip_coord) / ftot if ftot > 0 else math.nan,
+            palmar_force_n=fp,
+            dorsal_force_n=ftot - fp,
+            finger_angle_rad=float(sd[self._i_fangle]),
+            motor_torque_nm=float(sd[self._i_torque]),
+        )
+
+    def _plate(self):
+        """Tared vertical force (+ down) and moments about the plate centre."""
+        sd = self.data.sensordata
+        f = sd[self._i_pforce:self._i_pforce + 3] - self._tare_force
+        t = sd[self._i_ptorque:self._i_ptorque + 3] - self._tare_torque
+        return float(f[2]), float(t[0]), float(t[1])
+
+    def plate_force(self) -> float:
+        """Tared vertical force on the force plate, N (+ = load pushing down)."""
+        return self._plate()[0]
+
+    def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Motion capture of the object: position (m) and quaternion (w, x, y, z)."""
+        sd = self.data.sensordata
+        return sd[self._i_opos:self._i_opos + 3].copy(), sd[self._i_oquat:self._i_oquat + 4].copy()
+
+    def aperture(self) -> float:
+        sd = self.data.sensordata
+        a = sd[self._i_ftip:self._i_ftip + 3] - sd[self._i_ttip:self._i_ttip + 3]
+        return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+
+    def wrist_force(self) -> np.ndarray:
+        """Force the hand exerts on the arm through the wrist (the weld), N, world frame."""
+        d = self.data
+        n = d.nefc
+        rows = np.flatnonzero((d.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+                              & (d.efc_id[:n] == self._weld_id))
+        if len(rows) < 3:
+            return np.zeros(3)
+        return d.efc_force[rows[:3]].copy()
+
+    def proprioception(self) -> BenchProprioception:
+        """What the person senses: own wrist pose and load, the motor's sound, a stall."""
+        sd = self.data.sensordata
+        speed = float(sd[self._i_fspeed]) * self.finger_length_m
+        vmax = self.config.bench.finger_speed_m_s
+        sound = min(1.0, abs(speed) / vmax)
+        stalled = abs(self._motor) > 0.05 and abs(speed) < 0.1 * abs(self._motor) * vmax
+        return BenchProprioception(
+            t=float(self.data.time),
+            wrist_pos=sd[self._i_wpos:self._i_wpos + 3].copy(),
+            wrist_quat=sd[self._i_wquat:self._i_wquat + 4].copy(),
+            wrist_force_n=self.wrist_force(),
+            finger_speed_m_s=speed,
+            motor_sound=sound,
+            stalled=stalled,
+        )
+
+    def contacts(self) -> list[TrueContact]:
+        """Every contact of the hand, with its strip location (Python scan: diagnostics only)."""
+        m, d = self.model, self.data
+        out = []
+        f6 = np.zeros(6)
+        fb = d.xpos[self._finger_body]
+        fr = d.xmat[self._finger_body].reshape(3, 3)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            b1, b2 = int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])
+            if b1 in self._hand_bodies:
+                hg, og, hb = c.geom1, c.geom2, b1
+            elif b2 in self._hand_bodies:
+                hg, og, hb = c.geom2, c.geom1, b2
+            else:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            side, x = ContactSide.NONE, math.nan
+            if hb == self._finger_body:
+                local = fr.T @ (c.pos - fb)
+                x = float(np.clip(local @ self._strip_u / self.finger_length_m, 0.0, 1.0))
+                # the side: of the contact point relative to the finger's axis polyline
+                side = ContactSide.PALMAR if self._palmar_side(local) else ContactSide.DORSAL
+            out.append(TrueContact(m.geom(hg).name, m.geom(og).name, c.pos.copy(),
+                                   float(f6[0]), side, x))
+        return out
+
+    def _palmar_side(self, local: np.ndarray) -> bool:
+        from myotact.bench.handgen import finger_polyline
+        pts = np.array(finger_polyline(HandShape()))
+        # nearest segment; palmar = right of the segment direction (towards −y of the finger)
+        best, side = math.inf, True
+        for a, b in zip(pts[:-1], pts[1:]):
+            ab = b - a
+            t = float(np.clip((local[:2] - a) @ ab / (ab @ ab), 0.0, 1.0))
+            p = a + t * ab
+            dist = float(np.linalg.norm(local[:2] - p))
+            if dist < best:
+                best = dist
+                cross = ab[0] * (local[1] - a[1]) - ab[1] * (local[0] - a[0])
+                side = cross < 0
+        return side
+
+    def model_xml(self) -> str:
+        """The complete, self-contained MJCF of the simulated scene (for the recording)."""
+        return self.spec.to_xml()
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warnings raised since the last reset, by name (empty when all is well)."""
+        out = {}
+        for i, name in enumerate(_WARNING_NAMES):
+            n = int(self.data.warning[i].number)
+            if n:
+                out[name] = n
+        return out
+
+    def check(self) -> None:
+        """Raise :class:`BenchError` on a MuJoCo warning or a non-finite state."""
+        w = self.warnings()
+        d = self.data
+        if w:
+            raise BenchError(f"MuJoCo warnings at t = {d.time:.3f} s: {w}")
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            raise BenchError(f"non-finite state at t = {d.time:.3f} s")
+
+    def render(self, *, camera: str = "overview", width: int = 640, height: int = 480,
+               show_sites: bool = False) -> np.ndarray:
+        """An RGB frame (height, width, 3) uint8 of the scene, offscreen (EGL or OSMesa)."""
+        key = (width, height)
+        r = self._renderers.get(key)
+        if r is None:
+            r = mujoco.Renderer(self.model, height=height, width=width)
+            self._renderers[key] = r
+        opt = mujoco.MjvOption()
+        if show_sites:
+            opt.sitegroup[4] = 1
+        r.update_scene(self.data, camera=camera, scene_option=opt)
+        return r.render().copy()
+
+    def close(self) -> None:
+        """Release the renderers; motor at zero."""
+        self.set_motor(0.0)
+        for r in self._renderers.values():
+            r.close()
+        self._renderers.clear()
+
+    def __enter__(self) -> "Bench":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

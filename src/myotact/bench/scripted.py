@@ -1,0 +1,67 @@
+"""Scripted manoeuvres of the bench: smooth wrist moves and motor commands.
+
+Used by the bench's tests, its benchmark and the docs' examples: an experimenter's hand-coded
+reach, not a participant model (those live in :mod:`myotact.participants`).
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+
+from myotact.bench.bench import Bench
+
+__all__ = ["move_wrist", "hold", "grasp_and_lift"]
+
+
+def move_wrist(bench: Bench, target, *, speed_m_s: float = 0.15, motor: float = 0.0,
+               quat=None, settle_s: float = 0.0,
+               on_tick: Callable[[Bench], None] | None = None) -> None:
+    """Move the wrist target from where it is to ``target`` on a minimum-jerk path.
+
+    The duration follows from the distance and ``speed_m_s`` (mean speed). ``motor`` is held
+    during the move; ``on_tick(bench)`` runs after every 1 ms step.
+    """
+    d = bench.data
+    start = d.mocap_pos[0].copy()
+    target = np.asarray(target, float)
+    dist = float(np.linalg.norm(target - start))
+    n = max(1, int(math.ceil(dist / speed_m_s / 0.001)))
+    bench.set_motor(motor)
+    for k in range(1, n + 1):
+        tau = k / n
+        s = tau ** 3 * (10 - 15 * tau + 6 * tau * tau)
+        bench.set_wrist_target(start + s * (target - start), quat)
+        bench.set_motor(motor)
+        bench.step()
+        if on_tick is not None:
+            on_tick(bench)
+    hold(bench, settle_s, motor=motor, on_tick=on_tick)
+
+
+def hold(bench: Bench, duration_s: float, *, motor: float = 0.0,
+         on_tick: Callable[[Bench], None] | None = None) -> None:
+    """Keep the wrist target still for ``duration_s`` with a constant motor command."""
+    for _ in range(int(round(duration_s / 0.001))):
+        bench.set_motor(motor)
+        bench.step()
+        if on_tick is not None:
+            on_tick(bench)
+
+
+def grasp_and_lift(bench: Bench, *, offset_hand=(0.0, 0.0), close_motor: float = 0.6,
+                   close_s: float = 0.5, lift_m: float = 0.08,
+                   on_tick: Callable[[Bench], None] | None = None) -> None:
+    """From reset: reach to the pre-grasp pose, approach the grasp pose (shifted by
+    ``offset_hand`` = (along the fingers, towards the fingers) in metres), close for
+    ``close_s`` at ``close_motor``, then lift by ``lift_m`` with the motor at zero (the hand
+    holds)."""
+    g = bench.geometry
+    shift = offset_hand[0] * g.approach_dir + offset_hand[1] * g.finger_dir
+    move_wrist(bench, g.pregrasp_pos + shift, speed_m_s=0.25, quat=g.hand_quat, on_tick=on_tick)
+    move_wrist(bench, g.grasp_pos + shift, speed_m_s=0.08, quat=g.hand_quat, settle_s=0.1,
+               on_tick=on_tick)
+    hold(bench, close_s, motor=close_motor, on_tick=on_tick)
+    up = bench.data.mocap_pos[0] + [0.0, 0.0, lift_m]
+    move_wrist(bench, up, speed_m_s=0.10, quat=g.hand_quat, settle_s=0.2, on_tick=on_tick)
