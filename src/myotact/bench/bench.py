@@ -240,6 +240,8 @@ class Bench:
         The motor drives the set-point of the finger at ``motor × omega_max``; against an
         object the set-point leads the finger by at most ``stall_travel_rad`` (the motor stalls
         at its maximum torque rather than winding up), and at zero command the gearbox holds.
+        The lead is the elastic deflection of gear, fingers and pads: reversing unloads it at the
+        commanded speed before the fingers move.
         """
         if not motor == motor:       # NaN: the safe state
             motor = 0.0
@@ -250,20 +252,14 @@ class Bench:
         self._motor = motor
         d = self.data
         d.ctrl[0] = motor * self._omega_max
-        if motor > 0.0:
+        if motor > 0.0:                    # stalled: no wind-up beyond the stall torque
             q = d.qpos[self._qadr_finger]
-            a = d.act[0]
-            if a > q + self._travel:       # stalled: no wind-up beyond the stall torque
+            if d.act[0] > q + self._travel:
                 d.act[0] = q + self._travel
-            elif a < q:                    # reversing: the motor drives from where it is
-                d.act[0] = q
         elif motor < 0.0:
             q = d.qpos[self._qadr_finger]
-            a = d.act[0]
-            if a < q - self._travel:
+            if d.act[0] < q - self._travel:
                 d.act[0] = q - self._travel
-            elif a > q:
-                d.act[0] = q
 
     def step(self, n: int = 1) -> None:
         """Advance ``n`` ticks of 1 ms."""

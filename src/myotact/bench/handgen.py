@@ -29,15 +29,15 @@ class HandShape:
     palm_half: tuple = (0.045, 0.032, 0.018)        # palm box half-sizes (x, y, z)
     finger_base: tuple = (0.090, 0.020)             # finger hinge in the hand frame (x, y)
     thumb_base: tuple = (0.090, -0.024)             # thumb hinge (x, y)
-    finger_open: float = 0.75                       # finger direction at q = 0, rad from +x
-    thumb_open: float = -0.50                       # thumb direction at q = 0
+    finger_open: float = 0.55                       # finger direction at q = 0, rad from +x
+    thumb_open: float = -0.25                       # thumb direction at q = 0
     # finger: capsule chain; segment lengths and directions relative to the finger frame
     finger_seg_len: tuple = (0.030, 0.026, 0.020)
-    finger_seg_dir: tuple = (0.0, -0.30, -0.70)     # rad; negative = curving to the palmar side
+    finger_seg_dir: tuple = (0.0, -0.10, -0.20)     # rad; negative = curving to the palmar side
     finger_radius: float = 0.0075
     finger_column_z: float = 0.0085                 # two fingers (index, middle) at z = ±this
-    thumb_seg_len: tuple = (0.040, 0.030)
-    thumb_seg_dir: tuple = (0.0, 0.45)
+    thumb_seg_len: tuple = (0.045, 0.030)
+    thumb_seg_dir: tuple = (0.0, -0.10)
     thumb_radius: float = 0.0085
     q_close: float = 0.73                           # finger hinge range 0 .. q_close (tips meet)
     thumb_ratio: float = 0.75                       # thumb angle = ratio · finger angle

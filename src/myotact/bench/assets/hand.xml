@@ -26,57 +26,57 @@
       <geom name="palm" type="box" pos="0.045 0 0" size="0.045 0.032 0.018" friction="0.6 0.005 0.0001"/>
       <site name="wrist" class="marker" pos="0 0 0"/>
       <site name="palm_centre" class="marker" pos="0.06 0 0"/>
-      <body name="finger" pos="0.09 0.02 0" quat="0.930508 0 0 0.366273" gravcomp="0.8">
+      <body name="finger" pos="0.09 0.02 0" quat="0.962425 0 0 0.271547" gravcomp="0.8">
         <joint name="finger_hinge" type="hinge" axis="0 0 -1" range="0 0.73" damping="0.01" armature="0.0004" limited="true"/>
         <inertial pos="0.035 -0.005 0" mass="0.06" diaginertia="0.000012 0.00003 0.00003"/>
         <geom name="index_pad1" class="pad" size="0.0075" fromto="0 0 0.0085 0.03 0 0.0085"/>
-        <geom name="index_pad2" class="pad" size="0.0075" fromto="0.03 0 0.0085 0.054839 -0.007684 0.0085"/>
-        <geom name="index_pad3" class="pad" size="0.0075" fromto="0.054839 -0.007684 0.0085 0.070136 -0.020568 0.0085"/>
+        <geom name="index_pad2" class="pad" size="0.0075" fromto="0.03 0 0.0085 0.05587 -0.002596 0.0085"/>
+        <geom name="index_pad3" class="pad" size="0.0075" fromto="0.05587 -0.002596 0.0085 0.075471 -0.006569 0.0085"/>
         <geom name="middle_pad1" class="pad" size="0.0075" fromto="0 0 -0.0085 0.03 0 -0.0085"/>
-        <geom name="middle_pad2" class="pad" size="0.0075" fromto="0.03 0 -0.0085 0.054839 -0.007684 -0.0085"/>
-        <geom name="middle_pad3" class="pad" size="0.0075" fromto="0.054839 -0.007684 -0.0085 0.070136 -0.020568 -0.0085"/>
+        <geom name="middle_pad2" class="pad" size="0.0075" fromto="0.03 0 -0.0085 0.05587 -0.002596 -0.0085"/>
+        <geom name="middle_pad3" class="pad" size="0.0075" fromto="0.05587 -0.002596 -0.0085 0.075471 -0.006569 -0.0085"/>
         <site name="strip_palmar_00" class="strip" pos="0.0025 -0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_palmar_01" class="strip" pos="0.0075 -0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_palmar_02" class="strip" pos="0.0125 -0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_palmar_03" class="strip" pos="0.0175 -0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_palmar_04" class="strip" pos="0.0225 -0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_palmar_05" class="strip" pos="0.0285 -0.005 0" quat="1 0 0 0" size="0.0035 0.005 0.0185"/>
-        <site name="strip_palmar_06" class="strip" pos="0.030051 -0.00525 0" quat="0.988771 0 0 -0.149438" size="0.0036 0.005 0.0185"/>
-        <site name="strip_palmar_07" class="strip" pos="0.035974 -0.007082 0" quat="0.988771 0 0 -0.149438" size="0.0026 0.005 0.0185"/>
-        <site name="strip_palmar_08" class="strip" pos="0.040942 -0.008618 0" quat="0.988771 0 0 -0.149438" size="0.0026 0.005 0.0185"/>
-        <site name="strip_palmar_09" class="strip" pos="0.04591 -0.010155 0" quat="0.988771 0 0 -0.149438" size="0.0026 0.005 0.0185"/>
-        <site name="strip_palmar_10" class="strip" pos="0.051833 -0.011987 0" quat="0.988771 0 0 -0.149438" size="0.0036 0.005 0.0185"/>
-        <site name="strip_palmar_11" class="strip" pos="0.052383 -0.012152 0" quat="0.939373 0 0 -0.342898" size="0.003 0.005 0.0185"/>
-        <site name="strip_palmar_12" class="strip" pos="0.056207 -0.015373 0" quat="0.939373 0 0 -0.342898" size="0.002 0.005 0.0185"/>
-        <site name="strip_palmar_13" class="strip" pos="0.059266 -0.01795 0" quat="0.939373 0 0 -0.342898" size="0.002 0.005 0.0185"/>
-        <site name="strip_palmar_14" class="strip" pos="0.062325 -0.020527 0" quat="0.939373 0 0 -0.342898" size="0.002 0.005 0.0185"/>
-        <site name="strip_palmar_15" class="strip" pos="0.068253 -0.025519 0" quat="0.939373 0 0 -0.342898" size="0.00575 0.005 0.0185"/>
+        <site name="strip_palmar_06" class="strip" pos="0.031093 -0.005135 0" quat="0.99875 0 0 -0.049979" size="0.0036 0.005 0.0185"/>
+        <site name="strip_palmar_07" class="strip" pos="0.037262 -0.005754 0" quat="0.99875 0 0 -0.049979" size="0.0026 0.005 0.0185"/>
+        <site name="strip_palmar_08" class="strip" pos="0.042436 -0.006273 0" quat="0.99875 0 0 -0.049979" size="0.0026 0.005 0.0185"/>
+        <site name="strip_palmar_09" class="strip" pos="0.04761 -0.006792 0" quat="0.99875 0 0 -0.049979" size="0.0026 0.005 0.0185"/>
+        <site name="strip_palmar_10" class="strip" pos="0.053779 -0.007411 0" quat="0.99875 0 0 -0.049979" size="0.0036 0.005 0.0185"/>
+        <site name="strip_palmar_11" class="strip" pos="0.055857 -0.007695 0" quat="0.995004 0 0 -0.099833" size="0.003 0.005 0.0185"/>
+        <site name="strip_palmar_12" class="strip" pos="0.060757 -0.008688 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
+        <site name="strip_palmar_13" class="strip" pos="0.064677 -0.009483 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
+        <site name="strip_palmar_14" class="strip" pos="0.068598 -0.010277 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
+        <site name="strip_palmar_15" class="strip" pos="0.076193 -0.011817 0" quat="0.995004 0 0 -0.099833" size="0.00575 0.005 0.0185"/>
         <site name="strip_dorsal_00" class="strip" pos="0.0025 0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_dorsal_01" class="strip" pos="0.0075 0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_dorsal_02" class="strip" pos="0.0125 0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_dorsal_03" class="strip" pos="0.0175 0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_dorsal_04" class="strip" pos="0.0225 0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_dorsal_05" class="strip" pos="0.0285 0.005 0" quat="1 0 0 0" size="0.0035 0.005 0.0185"/>
-        <site name="strip_dorsal_06" class="strip" pos="0.033006 0.004304 0" quat="0.988771 0 0 -0.149438" size="0.0036 0.005 0.0185"/>
-        <site name="strip_dorsal_07" class="strip" pos="0.038929 0.002472 0" quat="0.988771 0 0 -0.149438" size="0.0026 0.005 0.0185"/>
-        <site name="strip_dorsal_08" class="strip" pos="0.043897 0.000935 0" quat="0.988771 0 0 -0.149438" size="0.0026 0.005 0.0185"/>
-        <site name="strip_dorsal_09" class="strip" pos="0.048865 -0.000602 0" quat="0.988771 0 0 -0.149438" size="0.0026 0.005 0.0185"/>
-        <site name="strip_dorsal_10" class="strip" pos="0.054788 -0.002434 0" quat="0.988771 0 0 -0.149438" size="0.0036 0.005 0.0185"/>
-        <site name="strip_dorsal_11" class="strip" pos="0.058825 -0.004504 0" quat="0.939373 0 0 -0.342898" size="0.003 0.005 0.0185"/>
-        <site name="strip_dorsal_12" class="strip" pos="0.062649 -0.007725 0" quat="0.939373 0 0 -0.342898" size="0.002 0.005 0.0185"/>
-        <site name="strip_dorsal_13" class="strip" pos="0.065708 -0.010301 0" quat="0.939373 0 0 -0.342898" size="0.002 0.005 0.0185"/>
-        <site name="strip_dorsal_14" class="strip" pos="0.068768 -0.012878 0" quat="0.939373 0 0 -0.342898" size="0.002 0.005 0.0185"/>
-        <site name="strip_dorsal_15" class="strip" pos="0.074695 -0.017871 0" quat="0.939373 0 0 -0.342898" size="0.00575 0.005 0.0185"/>
+        <site name="strip_dorsal_06" class="strip" pos="0.032091 0.004815 0" quat="0.99875 0 0 -0.049979" size="0.0036 0.005 0.0185"/>
+        <site name="strip_dorsal_07" class="strip" pos="0.03826 0.004196 0" quat="0.99875 0 0 -0.049979" size="0.0026 0.005 0.0185"/>
+        <site name="strip_dorsal_08" class="strip" pos="0.043434 0.003677 0" quat="0.99875 0 0 -0.049979" size="0.0026 0.005 0.0185"/>
+        <site name="strip_dorsal_09" class="strip" pos="0.048608 0.003158 0" quat="0.99875 0 0 -0.049979" size="0.0026 0.005 0.0185"/>
+        <site name="strip_dorsal_10" class="strip" pos="0.054777 0.002539 0" quat="0.99875 0 0 -0.049979" size="0.0036 0.005 0.0185"/>
+        <site name="strip_dorsal_11" class="strip" pos="0.057844 0.002106 0" quat="0.995004 0 0 -0.099833" size="0.003 0.005 0.0185"/>
+        <site name="strip_dorsal_12" class="strip" pos="0.062744 0.001113 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
+        <site name="strip_dorsal_13" class="strip" pos="0.066664 0.000318 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
+        <site name="strip_dorsal_14" class="strip" pos="0.070584 -0.000477 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
+        <site name="strip_dorsal_15" class="strip" pos="0.07818 -0.002016 0" quat="0.995004 0 0 -0.099833" size="0.00575 0.005 0.0185"/>
         <site name="finger_base" class="marker" pos="0 0 0"/>
-        <site name="finger_tip" class="marker" pos="0.075872 -0.0254 0"/>
+        <site name="finger_tip" class="marker" pos="0.082822 -0.008059 0"/>
       </body>
-      <body name="thumb" pos="0.09 -0.024 0" quat="0.968912 0 0 -0.247404" gravcomp="0.8">
+      <body name="thumb" pos="0.09 -0.024 0" quat="0.992198 0 0 -0.124675" gravcomp="0.8">
         <joint name="thumb_hinge" type="hinge" axis="0 0 1" range="0 0.5475" damping="0.01" armature="0.0004" limited="true"/>
         <inertial pos="0.03 0.005 0" mass="0.04" diaginertia="0.000008 0.00002 0.00002"/>
-        <geom name="thumb_pad1" class="pad" size="0.0085" fromto="0 0 0 0.04 0 0"/>
-        <geom name="thumb_pad2" class="pad" size="0.0085" fromto="0.04 0 0 0.067013 0.013049 0"/>
-        <site name="thumb_pad" class="strip" rgba="1 0.4 0.1 0.3" pos="0.056292 0.013978 0" quat="0.974794 0 0 0.223106" size="0.01775 0.0055 0.011"/>
-        <site name="thumb_tip" class="marker" pos="0.074667 0.016746 0"/>
+        <geom name="thumb_pad1" class="pad" size="0.0085" fromto="0 0 0 0.045 0 0"/>
+        <geom name="thumb_pad2" class="pad" size="0.0085" fromto="0.045 0 0 0.07485 -0.002995 0"/>
+        <site name="thumb_pad" class="strip" rgba="1 0.4 0.1 0.3" pos="0.066195 0.003401 0" quat="0.99875 0 0 -0.049979" size="0.01775 0.0055 0.011"/>
+        <site name="thumb_tip" class="marker" pos="0.083308 -0.003844 0"/>
       </body>
     </body>
   </worldbody>
