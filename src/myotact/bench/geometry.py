@@ -24,7 +24,8 @@ import numpy as np
 __all__ = [
     "TABLE_TOP_Z", "PLATE_TOP_Z", "BIN_SEPARATION_M", "START_BIN_CENTRE", "END_BIN_CENTRE",
     "START_BIN_SIZE", "END_BIN_SIZE", "BIN_WALL_M", "OBJECT_LENGTH_M", "OBJECT_DIAMETER_M",
-    "HAND_QUAT", "GRASP_POINT_HAND", "Geometry", "nominal_geometry",
+    "HAND_QUAT", "GRASP_POINT_HAND", "GRASP_HEIGHT_ABOVE_BASE_M", "Geometry", "nominal_geometry",
+    "tilt_deg",
 ]
 
 TABLE_TOP_Z = 0.75
@@ -126,3 +127,11 @@ def nominal_geometry(*, finger_length_m: float = 0.0775, open_aperture_m: float 
               "place_pos", "home_pos", "rezero_pos", "approach_dir", "finger_dir"):
         getattr(g, f).setflags(write=False)
     return g
+
+
+def tilt_deg(quat) -> float:
+    """Angle between the object's axis and the vertical, degrees, for quaternion (w, x, y, z)."""
+    w, x, y, z = quat
+    n = w * w + x * x + y * y + z * z
+    cz = 1.0 - 2.0 * (x * x + y * y) / n
+    return math.degrees(math.acos(max(-1.0, min(1.0, cz))))

@@ -12,7 +12,7 @@ import numpy as np
 
 from myotact.bench.bench import Bench
 
-__all__ = ["move_wrist", "hold", "grasp_and_lift"]
+__all__ = ["move_wrist", "hold", "grasp_and_lift", "close_until", "pick_and_place"]
 
 
 def move_wrist(bench: Bench, target, *, speed_m_s: float = 0.15, motor: float = 0.0,
@@ -65,3 +65,39 @@ def grasp_and_lift(bench: Bench, *, offset_hand=(0.0, 0.0), close_motor: float =
     hold(bench, close_s, motor=close_motor, on_tick=on_tick)
     up = bench.data.mocap_pos[0] + [0.0, 0.0, lift_m]
     move_wrist(bench, up, speed_m_s=0.10, quat=g.hand_quat, settle_s=0.2, on_tick=on_tick)
+
+
+def close_until(bench: Bench, force_n: float, *, motor: float = 0.3, limit_s: float = 2.0,
+                on_tick: Callable[[Bench], None] | None = None) -> bool:
+    """Close at ``motor`` until the thumb pad's true normal force reaches ``force_n`` (an
+    experimenter watching a force gauge), then stop the motor. True if it was reached."""
+    for _ in range(int(round(limit_s / 0.001))):
+        if bench.truth().pressure_force_n >= force_n:
+            bench.set_motor(0.0)
+            return True
+        bench.set_motor(motor)
+        bench.step()
+        if on_tick is not None:
+            on_tick(bench)
+    bench.set_motor(0.0)
+    return False
+
+
+def pick_and_place(bench: Bench, *, close_motor: float = 0.4, close_s: float = 0.6,
+                   lift_m: float = 0.10, on_tick: Callable[[Bench], None] | None = None) -> None:
+    """The whole task with the nominal layout: grasp at the good spot, lift clear of the start
+    bin, carry 17.5 cm, set the object down in the end bin, open, withdraw."""
+    g = bench.geometry
+    q = g.hand_quat
+    move_wrist(bench, g.pregrasp_pos, speed_m_s=0.25, quat=q, on_tick=on_tick)
+    move_wrist(bench, g.grasp_pos, speed_m_s=0.08, quat=q, settle_s=0.05, on_tick=on_tick)
+    hold(bench, close_s, motor=close_motor, on_tick=on_tick)
+    move_wrist(bench, g.grasp_pos + [0, 0, lift_m], speed_m_s=0.12, quat=q, on_tick=on_tick)
+    move_wrist(bench, g.place_pos + [0, 0, lift_m], speed_m_s=0.15, quat=q, on_tick=on_tick)
+    move_wrist(bench, g.place_pos + [0, 0, -0.002], speed_m_s=0.08, quat=q, settle_s=0.1,
+               on_tick=on_tick)
+    hold(bench, 0.4, motor=-1.0, on_tick=on_tick)
+    move_wrist(bench, g.place_pos - 0.07 * g.approach_dir, speed_m_s=0.1, quat=q,
+               on_tick=on_tick)
+    move_wrist(bench, bench.data.mocap_pos[0] + [0, 0, 0.08], speed_m_s=0.1, quat=q,
+               settle_s=0.3, on_tick=on_tick)
