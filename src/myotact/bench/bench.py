@@ -30,6 +30,7 @@ from myotact.signals import ContactSide
 __all__ = ["Bench", "Truth", "BenchProprioception", "TrueContact", "BenchError"]
 
 _NOISE_BLOCK = 4096
+_EQ = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
 _WARNING_NAMES = tuple(sorted((n for n in dir(mujoco.mjtWarning) if n.startswith("mjWARN_")),
                               key=lambda n: int(getattr(mujoco.mjtWarning, n))))
 
@@ -136,6 +137,7 @@ class Bench:
         self._qadr_obj = int(m.jnt_qposadr[m.joint("cylinder_free").id])
         self._vadr_obj = int(m.jnt_dofadr[m.joint("cylinder_free").id])
         self._weld_id = int(m.equality("wrist_weld").id)
+        self._weld_row = 0
         self._finger_body = int(m.body("finger").id)
         self._hand_bodies = {int(m.body(b).id) for b in ("hand", "finger", "thumb")}
         self._plate_cells = np.array([m.geom(f"load_cell_{i}").pos[:2] for i in range(1, 5)]) \
@@ -156,11 +158,24 @@ class Bench:
         self._astep = (cfg.adc_hi_v - cfg.adc_lo_v) / ((1 << cfg.adc_bits) - 1) \
             if cfg.adc_bits > 0 else 0.0
         self._pfail, self._cfail = cfg.pressure_failed, cfg.contact_failed
-        self._noise = np.empty((0, 2))
-        self._k = 0
+        self._noise: list = []
+        self._k = _NOISE_BLOCK
+        self._sd = self.data.sensordata
+        self._strip_mat = np.vstack([np.ones_like(self._strip_coord), self._strip_coord])
+        self._mocap_pos = self.data.mocap_pos[0]
+        self._mocap_quat = self.data.mocap_quat[0]
         self._motor = 0.0
         self._renderers: dict = {}
-        self._tare_force, self._tare_torque = self._measure_tare()
+        tf, tt = self._measure_tare()
+        self._tare_fz, self._tare_mx, self._tare_my = float(tf[2]), float(tt[0]), float(tt[1])
+        # strip: rows total force, force moment along s, palmar force
+        self._truth_mat = np.vstack([np.ones_like(self._strip_coord), self._strip_coord,
+                                     (self._strip_side == 1).astype(float)])
+        # load cells of a rigid plate on four symmetric supports (x_i = ±a, y_i = ±b):
+        # F_i = Fz/4 + Mx·y_i/(4b²) − My·x_i/(4a²)  (Mx = Σ y_i F_i, My = −Σ x_i F_i)
+        cx, cy = self._plate_cells[:, 0], self._plate_cells[:, 1]
+        self._cell_mat = np.column_stack([np.full(4, 0.25), cy / (4 * cy[0] ** 2),
+                                          -cx / (4 * cx[0] ** 2)])
         self.reset()
 
     # ------------------------------------------------------------------------------------
@@ -221,18 +236,25 @@ class Bench:
         The hand follows through a soft weld. Move it smoothly (a person's arm does): a jump of
         centimetres in one tick flings whatever the hand touches.
         """
-        d = self.data
         p0, p1, p2 = pos
-        if not (math.isfinite(p0) and math.isfinite(p1) and math.isfinite(p2)):
-            raise ValueError(f"wrist target position {pos!r}: expected 3 finite numbers (m)")
-        d.mocap_pos[0] = (p0, p1, p2)
+        if not (-10.0 < p0 < 10.0 and -10.0 < p1 < 10.0 and -10.0 < p2 < 10.0):
+            raise ValueError(f"wrist target position {pos!r}: expected 3 finite numbers (m) "
+                             "within 10 m of the bench")
+        mp = self._mocap_pos
+        mp[0] = p0
+        mp[1] = p1
+        mp[2] = p2
         if quat is not None:
             w, x, y, z = quat
             n = math.sqrt(w * w + x * x + y * y + z * z)
             if not (n > 1e-9 and math.isfinite(n)):
                 raise ValueError(f"wrist target quaternion {quat!r}: expected a finite non-zero "
                                  "quaternion (w, x, y, z)")
-            d.mocap_quat[0] = (w / n, x / n, y / n, z / n)
+            mq = self._mocap_quat
+            mq[0] = w / n
+            mq[1] = x / n
+            mq[2] = y / n
+            mq[3] = z / n
 
     def set_motor(self, motor: float) -> None:
         """Net motor command, −1 (open at full speed) .. 1 (close at full speed); NaN → 0.
@@ -266,34 +288,37 @@ class Bench:
         mujoco.mj_step(self.model, self.data, n)
 
     def sensor_volts(self) -> tuple[float, float]:
-        """``(pressure_v, contact_v)`` as the ADC reads them: divider and strip, noise, 12 bit."""
-        sd = self.data.sensordata
+        """``(pressure_v, contact_v)`` as the ADC reads them: divider and strip, noise, 12 bit.
+
+        Per call: one read of the thumb pad's touch sensor, one 2×32 product over the strip's
+        touch sensors (total force and force moment along the strip), a pair of precomputed
+        noise samples, and float arithmetic.
+        """
+        sd = self._sd
         k = self._k
-        if k >= len(self._noise):
-            self._noise = self._rng.standard_normal((_NOISE_BLOCK, 2))
+        if k >= _NOISE_BLOCK:
+            self._noise = (self._rng.standard_normal(2 * _NOISE_BLOCK)).tolist()
             k = 0
         self._k = k + 1
-        nz = self._noise[k]
         # thumb pressure through the divider
         if self._pfail:
             p = 0.0
         else:
-            f = sd[self._i_pressure]
+            f = float(sd[self._i_pressure])
             r_s = self._ropen
             if f > 0.0:
                 r = self._r1n * f ** -self._alpha
                 if r < r_s:
                     r_s = r
-            p = self._sup * self._rref / (self._rref + r_s) + self._pn * nz[0]
-            p = self._adc(p)
+            p = self._adc(self._sup * self._rref / (self._rref + r_s)
+                          + self._pn * self._noise[2 * k])
         # contact-location strip: force-weighted mean strip coordinate
         c = 0.0
         if not self._cfail:
-            fs = sd[self._strip]
-            ftot = fs.sum()
+            ftot, fmom = (self._strip_mat @ sd[self._strip]).tolist()
             if ftot >= self._fmin:
-                s = float(fs @ self._strip_coord) / ftot
-                c = self._adc(self._vlo + s * self._vspan + self._cn * nz[1])
+                c = self._adc(self._vlo + fmom / ftot * self._vspan
+                              + self._cn * self._noise[2 * k + 1])
         return p, c
 
     def _adc(self, v: float) -> float:
@@ -309,24 +334,19 @@ class Bench:
 
     def truth(self) -> Truth:
         """Motion capture, force plate and true sensor forces (recording and scoring ONLY)."""
-        sd = self.data.sensordata
-        fs = sd[self._strip]
-        ftot = float(fs.sum())
-        fp = float(fs[:self._n_palmar].sum())
+        sd = self._sd
+        ftot, fmom, fp = (self._truth_mat @ sd[self._strip]).tolist()
         fz, mx, my = self._plate()
-        cells = fz / 4.0 + mx * self._plate_cells[:, 1] / (4 * self._plate_cells[0, 1] ** 2) \
-            - my * self._plate_cells[:, 0] / (4 * self._plate_cells[0, 0] ** 2)
         return Truth(
             t=float(self.data.time),
             object_pos=sd[self._i_opos:self._i_opos + 3].copy(),
             object_quat=sd[self._i_oquat:self._i_oquat + 4].copy(),
-            aperture_m=float(np.linalg.norm(sd[self._i_ftip:self._i_ftip + 3]
-                                            - sd[self._i_ttip:self._i_ttip + 3])),
+            aperture_m=self.aperture(),
             plate_force_n=fz,
-            load_cells_n=cells,
+            load_cells_n=self._cell_mat @ (fz, mx, my),
             pressure_force_n=float(sd[self._i_pressure]),
             strip_force_n=ftot,
-            strip_s=float(fs @ self._strip_coord) / ftot if ftot > 0 else math.nan,
+            strip_s=fmom / ftot if ftot > 0 else math.nan,
             palmar_force_n=fp,
             dorsal_force_n=ftot - fp,
             finger_angle_rad=float(sd[self._i_fangle]),
@@ -334,11 +354,11 @@ class Bench:
         )
 
     def _plate(self):
-        """Tared vertical force (+ down) and moments about the plate centre."""
-        sd = self.data.sensordata
-        f = sd[self._i_pforce:self._i_pforce + 3] - self._tare_force
-        t = sd[self._i_ptorque:self._i_ptorque + 3] - self._tare_torque
-        return float(f[2]), float(t[0]), float(t[1])
+        """Tared vertical force (+ down) and moments about the plate centre (N, N·m)."""
+        sd = self._sd
+        i, j = self._i_pforce, self._i_ptorque
+        return (float(sd[i + 2]) - self._tare_fz, float(sd[j]) - self._tare_mx,
+                float(sd[j + 1]) - self._tare_my)
 
     def plate_force(self) -> float:
         """Tared vertical force on the force plate, N (+ = load pushing down)."""
@@ -350,18 +370,26 @@ class Bench:
         return sd[self._i_opos:self._i_opos + 3].copy(), sd[self._i_oquat:self._i_oquat + 4].copy()
 
     def aperture(self) -> float:
-        sd = self.data.sensordata
-        a = sd[self._i_ftip:self._i_ftip + 3] - sd[self._i_ttip:self._i_ttip + 3]
-        return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+        """Grip aperture, m: distance of the fingertip and thumb-tip markers (on the pad axes;
+        closed ≈ 0, open ≈ 0.105, holding the 2 cm cylinder ≈ 0.03–0.036)."""
+        i, j = self._i_ftip, self._i_ttip
+        x0, y0, z0, x1, y1, z1 = self._sd[[i, i + 1, i + 2, j, j + 1, j + 2]].tolist()
+        return math.sqrt((x0 - x1) ** 2 + (y0 - y1) ** 2 + (z0 - z1) ** 2)
 
     def wrist_force(self) -> np.ndarray:
         """Force the hand exerts on the arm through the wrist (the weld), N, world frame."""
         d = self.data
         n = d.nefc
-        rows = np.flatnonzero((d.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
-                              & (d.efc_id[:n] == self._weld_id))
+        # equality rows come first, in the order of the equalities: the coupling's one row,
+        # then the weld's six (3 translational first)
+        i = self._weld_row
+        if i + 3 <= n and d.efc_type[i] == _EQ and d.efc_id[i] == self._weld_id \
+                and d.efc_id[i + 2] == self._weld_id:
+            return d.efc_force[i:i + 3].copy()
+        rows = np.flatnonzero((d.efc_type[:n] == _EQ) & (d.efc_id[:n] == self._weld_id))
         if len(rows) < 3:
             return np.zeros(3)
+        self._weld_row = int(rows[0])
         return d.efc_force[rows[:3]].copy()
 
     def proprioception(self) -> BenchProprioception:

@@ -1,0 +1,212 @@
+"""Bench speed: bare MuJoCo stepping of the scene vs the closed loop with sensors and controller.
+
+    python benchmarks/bench_physics.py [--repeats 5] [--condition tactile]
+
+One scripted pick-and-place trial (reach, close by sEMG, lift, carry 17.5 cm, set down, open,
+withdraw; about 8 s simulated) runs as a closed loop, per 1 ms tick:
+
+    bench.set_wrist_target(...)          # the participant's arm (a precomputed path)
+    frame = device.read()                # sEMG sample + sensor volts (divider, strip, noise, ADC)
+    command = controller.step(frame)     # myotact.control.Controller, unchanged
+    device.write(command)                # motor command, mj_step
+
+The wrist targets and motor commands of that run are recorded and replayed as the *bare*
+baseline: the same trajectory, the same contacts, only ``mj_step`` and the two array writes.
+The figure of SYSTEM.md §10 is (simulated s / wall s of the closed loop) ÷ (the same of bare
+stepping), in the same process, median of ``--repeats`` alternating runs. Then a breakdown of the
+per-tick cost of each part, measured on the grasped object.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from myotact.bench import Bench  # noqa: E402
+from myotact.config import Config  # noqa: E402
+from myotact.devices.bench import BenchDevice  # noqa: E402
+
+try:
+    from myotact.control import Controller  # noqa: E402
+except ImportError:  # pragma: no cover - before the control branch is merged
+    Controller = None
+
+
+def min_jerk(a, b, n):
+    tau = np.arange(1, n + 1) / n
+    s = tau ** 3 * (10 - 15 * tau + 6 * tau * tau)
+    return a + s[:, None] * (b - a)
+
+
+def script(bench: Bench, rng: np.random.Generator):
+    """Wrist targets (n, 3) and raw sEMG (n, 2) of the scripted trial."""
+    g = bench.geometry
+    pts = [(bench.data.mocap_pos[0].copy(), 0, 0.0, 0.0)]
+    segs = []
+
+    def go(target, speed, flex=0.0, ext=0.0, settle_s=0.0):
+        a = pts[-1][0]
+        n = max(1, int(math.ceil(np.linalg.norm(target - a) / speed / 0.001)))
+        segs.append((min_jerk(a, np.asarray(target, float), n), flex, ext))
+        if settle_s:
+            segs.append((np.repeat(np.asarray(target, float)[None], int(settle_s * 1000), 0),
+                         flex, ext))
+        pts.append((np.asarray(target, float), n, flex, ext))
+
+    go(g.pregrasp_pos, 0.25)
+    go(g.grasp_pos, 0.08, settle_s=0.05)
+    go(g.grasp_pos, 1.0, flex=0.5, settle_s=0.7)                    # close
+    go(g.grasp_pos + [0, 0, 0.10], 0.12)
+    go(g.place_pos + [0, 0, 0.10], 0.15)
+    go(g.place_pos + [0, 0, -0.002], 0.08, settle_s=0.1)
+    go(g.place_pos + [0, 0, -0.002], 1.0, ext=0.8, settle_s=0.4)   # open
+    go(g.place_pos - 0.07 * g.approach_dir, 0.1)
+    go(g.place_pos - 0.07 * g.approach_dir + [0, 0, 0.08], 0.1, settle_s=0.3)
+    path = np.concatenate([s[0] for s in segs])
+    act = np.concatenate([np.repeat([[s[1], s[2]]], len(s[0]), 0) for s in segs])
+    # raw sEMG: white noise with an amplitude following the activation (envelope ≈ activation)
+    emg = act * rng.standard_normal(act.shape) / math.sqrt(2 / math.pi) + \
+        1e-4 * rng.standard_normal(act.shape)
+    return path, emg
+
+
+def closed_loop(cfg, condition, seed, path, emg):
+    bench = Bench(cfg, seed=seed)
+    ctrl = Controller(cfg, condition)
+    dev = BenchDevice(bench, None)
+    dev.push_emg(emg)
+    d = bench.data
+    n = len(path)
+    rec_mocap = np.empty((n, 3))
+    rec_ctrl = np.empty(n)
+    rows = path.tolist()
+    t0 = time.perf_counter()
+    for k in range(n):
+        bench.set_wrist_target(rows[k])
+        dev.write(ctrl.step(dev.read()))
+        rec_mocap[k] = d.mocap_pos[0]      # recording for the bare replay (not timed below)
+        rec_ctrl[k] = d.ctrl[0]
+    wall = time.perf_counter() - t0
+    return bench, wall, rec_mocap, rec_ctrl
+
+
+def closed_loop_timed(cfg, condition, seed, path, emg):
+    bench = Bench(cfg, seed=seed)
+    ctrl = Controller(cfg, condition)
+    dev = BenchDevice(bench, None)
+    dev.push_emg(emg)
+    rows = path.tolist()
+    step, read, write, target = ctrl.step, dev.read, dev.write, bench.set_wrist_target
+    t0 = time.perf_counter()
+    for k in range(len(rows)):
+        target(rows[k])
+        write(step(read()))
+    return bench, time.perf_counter() - t0
+
+
+def bare(cfg, seed, rec_mocap, rec_ctrl):
+    bench = Bench(cfg, seed=seed)
+    m, d = bench.model, bench.data
+    mocap = d.mocap_pos
+    ctrl = d.ctrl
+    t0 = time.perf_counter()
+    for k in range(len(rec_ctrl)):
+        mocap[0] = rec_mocap[k]
+        ctrl[0] = rec_ctrl[k]
+        mujoco.mj_step(m, d)
+    return bench, time.perf_counter() - t0
+
+
+def bare_batched(cfg, seed, n):
+    """mj_step(m, d, n) in C from the reset state (hand still, object in the bin)."""
+    bench = Bench(cfg, seed=seed)
+    t0 = time.perf_counter()
+    mujoco.mj_step(bench.model, bench.data, n)
+    return time.perf_counter() - t0
+
+
+def per_call_us(fn, n=5000):
+    t0 = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--condition", default="tactile", choices=("standard", "tactile"))
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    if Controller is None:
+        sys.exit("myotact.control.Controller is not available (merge the control branch)")
+    cfg = Config.default()
+    rng = np.random.default_rng(args.seed)
+    b0 = Bench(cfg, seed=args.seed)
+    path, emg = script(b0, rng)
+    n = len(path)
+    bench, _, rec_mocap, rec_ctrl = closed_loop(cfg, args.condition, args.seed, path, emg)
+    tr = bench.truth()
+    g = bench.geometry
+    placed = np.linalg.norm(tr.object_pos[:2] - g.end_bin_centre[:2]) < 0.01 and \
+        abs(tr.object_pos[2] - g.object_place_pos[2]) < 0.003
+    print(f"machine: {platform.machine()} {platform.processor() or ''} "
+          f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}; mujoco {mujoco.__version__}, "
+          f"python {platform.python_version()}")
+    print(f"trial: {n} ticks ({n / 1000:.2f} s simulated), condition {args.condition}, "
+          f"object placed in the end bin: {placed}; warnings: {bench.warnings() or 'none'}")
+
+    walls_closed, walls_bare = [], []
+    for _ in range(args.repeats):
+        _, w = bare(cfg, args.seed, rec_mocap, rec_ctrl)
+        walls_bare.append(w)
+        _, w = closed_loop_timed(cfg, args.condition, args.seed, path, emg)
+        walls_closed.append(w)
+    wb, wc = statistics.median(walls_bare), statistics.median(walls_closed)
+    wbb = statistics.median(bare_batched(cfg, args.seed, n) for _ in range(args.repeats))
+    rt_b, rt_c = n / 1000 / wb, n / 1000 / wc
+    print(f"bare mj_step (replayed inputs): {n / wb:9.0f} steps/s  {wb / n * 1e6:6.1f} µs/tick  "
+          f"(real-time factor {rt_b:.1f})")
+    print(f"closed loop (sensors+controller): {n / wc:7.0f} steps/s  {wc / n * 1e6:6.1f} µs/tick  "
+          f"(real-time factor {rt_c:.1f})")
+    print(f"RATIO closed/bare = {rt_c / rt_b:.3f}   (SYSTEM.md §10 target ≥ 0.5, goal 0.8)")
+    print(f"(for reference: mj_step(m, d, n) in C, object resting in the bin: "
+          f"{wbb / n * 1e6:.1f} µs/tick)")
+
+    # breakdown on the grasped object (the contact-rich state of most of a trial)
+    bench2, _ = closed_loop_timed(cfg, args.condition, args.seed, path[:2500], emg[:2500])
+    ctrl = Controller(cfg, args.condition)
+    dev = BenchDevice(bench2, lambda t: (0.0, 0.0))
+    m, d = bench2.model, bench2.data
+    frame = dev.read()
+    cmd = ctrl.step(frame)
+    state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_INTEGRATION))
+    mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+    target = d.mocap_pos[0].tolist()
+    parts = {
+        "mj_step (grasp held)": lambda: mujoco.mj_step(m, d),
+        "bench.set_wrist_target": lambda: bench2.set_wrist_target(target),
+        "bench.sensor_volts": bench2.sensor_volts,
+        "device.read (sEMG + volts + frame)": dev.read,
+        "controller.step": lambda: ctrl.step(frame),
+        "bench.set_motor": lambda: bench2.set_motor(cmd.motor),
+    }
+    print("per-tick cost of each part (µs, grasped object):")
+    for name, fn in parts.items():
+        mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        print(f"  {name:36s} {per_call_us(fn, 3000):6.1f}")
+    print(f"  (contacts {d.ncon}, constraint rows {d.nefc})")
+
+
+if __name__ == "__main__":
+    main()
