@@ -180,12 +180,7 @@ class Bench:
 
     # ------------------------------------------------------------------------------------
     def _make_geometry(self) -> geo.Geometry:
-        d = mujoco.MjData(self.model)
-        mujoco.mj_kinematics(self.model, d)
-        open_ap = float(np.linalg.norm(d.site("finger_tip").xpos - d.site("thumb_tip").xpos))
-        return geo.nominal_geometry(finger_length_m=self.finger_length_m,
-                                    open_aperture_m=open_ap,
-                                    closing_speed_m_s=self.config.bench.finger_speed_m_s)
+        return geo.nominal_geometry(closing_speed_m_s=self.config.bench.finger_speed_m_s)
 
     def _measure_tare(self):
         """Force plate reading with nothing on it (plate and bins only)."""

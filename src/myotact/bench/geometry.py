@@ -92,9 +92,13 @@ class Geometry:
         return np.array([c[0] - g[0], c[1] - g[1], base_z + GRASP_HEIGHT_ABOVE_BASE_M])
 
 
-def nominal_geometry(*, finger_length_m: float = 0.0775, open_aperture_m: float = 0.098,
-                     closing_speed_m_s: float = 0.30) -> Geometry:
-    """The layout from the constants of this module (no model needed)."""
+def nominal_geometry(*, closing_speed_m_s: float = 0.30) -> Geometry:
+    """The layout from the constants of this module and the hand's shape (no model needed)."""
+    from myotact.bench.handgen import HandShape, strip_axis, tip_positions
+    shape = HandShape()
+    finger_length_m = strip_axis(shape)[2]
+    ft, tt = tip_positions(shape, 0.0)
+    open_aperture_m = math.hypot(ft[0] - tt[0], ft[1] - tt[1])
     floor = BIN_WALL_M
     start = np.array(START_BIN_CENTRE)
     end = np.array(END_BIN_CENTRE)

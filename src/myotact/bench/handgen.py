@@ -77,6 +77,21 @@ def strip_axis(shape: HandShape = HandShape()):
     return (0.0, 0.0), (tip[0] / length, tip[1] / length), length
 
 
+def tip_positions(shape: HandShape = HandShape(), q: float = 0.0):
+    """Fingertip and thumb-tip marker positions (x, y) in the hand frame at finger angle q."""
+    def rot(a, v):
+        return (math.cos(a) * v[0] - math.sin(a) * v[1], math.sin(a) * v[0] + math.cos(a) * v[1])
+    _, u, length = strip_axis(shape)
+    fl = rot(shape.finger_open - q, (u[0] * length, u[1] * length))
+    tp = thumb_polyline(shape)
+    a = shape.thumb_seg_dir[-1]
+    tl = rot(shape.thumb_open + shape.thumb_ratio * q,
+             (tp[-1][0] + shape.thumb_radius * math.cos(a),
+              tp[-1][1] + shape.thumb_radius * math.sin(a)))
+    fb, tb = shape.finger_base, shape.thumb_base
+    return (fb[0] + fl[0], fb[1] + fl[1]), (tb[0] + tl[0], tb[1] + tl[1])
+
+
 def _f(x: float) -> str:
     s = f"{x:.6f}".rstrip("0").rstrip(".")
     return "0" if s in ("-0", "") else s

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections import deque
 
+import mujoco
 import numpy as np
 
 from myotact.bench.bench import Bench
@@ -41,6 +42,12 @@ class BenchDevice:
         self._queue: deque = deque()
         self.last_command: CommandFrame | None = None
         self._closed = False
+        # bound once: the per-tick path does no attribute look-ups beyond these
+        self._data = bench.data
+        self._model = bench.model
+        self._volts = bench.sensor_volts
+        self._set_motor = bench.set_motor
+        self._mj_step = mujoco.mj_step
 
     def push_emg(self, samples) -> None:
         """Queue raw sEMG samples, array (n, 2) of flexor, extensor (V), served one per tick."""
@@ -62,11 +69,15 @@ class BenchDevice:
         return float(f), float(e)
 
     def read(self) -> SensorFrame:
+        """The frame of this tick: time, the sEMG sample, pressure and contact volts."""
         if self._closed:
             raise RuntimeError("BenchDevice.read() after close()")
-        t = self.bench.time
-        f, e = self._emg(t)
-        p, c = self.bench.sensor_volts()
+        t = self._data.time
+        if self._queue:
+            f, e = self._queue.popleft()
+        else:
+            f, e = self._emg(t)
+        p, c = self._volts()
         return SensorFrame(t, f, e, p, c)
 
     def write(self, command: CommandFrame) -> None:
@@ -74,8 +85,8 @@ class BenchDevice:
         if self._closed:
             raise RuntimeError("BenchDevice.write() after close()")
         self.last_command = command
-        self.bench.set_motor(command.motor)
-        self.bench.step(1)
+        self._set_motor(command.motor)
+        self._mj_step(self._model, self._data)
 
     def close(self) -> None:
         """Motor to zero; the bench itself stays usable (it belongs to the caller)."""
