@@ -107,7 +107,7 @@
     <body name="wrist_target" mocap="true" pos="0 -0.15 0.95">
       <site name="wrist_target" type="sphere" size="0.006" rgba="0.2 0.9 0.2 0.4" group="3"/>
     </body>
-    <camera name="overview" pos="0.05 -0.55 1.15" xyaxes="1 0 0 0 0.55 0.83"/>
+    <camera name="overview" pos="0 -0.42 1.22" xyaxes="1 0 0 0 0.707 0.707"/>
     <camera name="side" pos="0.55 -0.1 0.9" xyaxes="0.2 0.98 0 -0.2 0.04 0.98"/>
   </worldbody>
 
