@@ -41,7 +41,8 @@ class HandShape:
     thumb_radius: float = 0.0085
     q_close: float = 0.73                           # finger hinge range 0 .. q_close (tips meet)
     thumb_ratio: float = 0.75                       # thumb angle = ratio · finger angle
-    sites_per_side: int = 16                        # touch sites per side of the strip
+    sites_per_side: int = 16                        # touch sites per side along the
+                                                    # segments (+1 on the tip cap)
     site_gap: float = 0.0025                        # sites reach this far outside the pad surface
 
 
@@ -98,13 +99,28 @@ def _f(x: float) -> str:
 
 
 def _strip_sites(shape: HandShape):
-    """(name, pos(x,y,z), quat, halfsize, side, x_strip) of every strip touch site."""
+    """(name, pos(x,y,z), quat, halfsize, side, x_strip) of every strip touch site.
+
+    Per side: ``sites_per_side`` boxes along the finger's segments (split in proportion to the
+    segment lengths, overlapping by 2 mm at the joints so that no contact falls into a gap) and
+    one more covering the tip cap. Each box straddles that side's half of the pad surface. A
+    site's strip x is where a contact on its surface lies, projected on the base→tip line: the
+    middle of its stretch of the segment, or for the cap the point at half the cap's length.
+    """
     pts = finger_polyline(shape)
     base, u, length = strip_axis(shape)
     r = shape.finger_radius
+    nseg = len(shape.finger_seg_len)
     total = sum(shape.finger_seg_len)
     counts = [max(1, round(shape.sites_per_side * ln / total)) for ln in shape.finger_seg_len]
     counts[-1] += shape.sites_per_side - sum(counts)
+    half_t = (r + shape.site_gap) / 2
+    half_z = shape.finger_column_z + r + shape.site_gap
+
+    def strip_x(px, py):
+        xs = ((px - base[0]) * u[0] + (py - base[1]) * u[1]) / length
+        return min(max(xs, 0.0), 1.0)
+
     out = []
     for side, sign in (("palmar", -1.0), ("dorsal", 1.0)):
         k = 0
@@ -112,31 +128,29 @@ def _strip_sites(shape: HandShape):
             x0, y0 = pts[seg]
             ca, sa = math.cos(a), math.sin(a)
             nx, ny = -sa * sign, ca * sign   # outward normal of this side
-            # extend the last segment's last site over the tip cap
-            extra_end = r if seg == len(shape.finger_seg_len) - 1 else 0.0
-            for i in range(n):
-                a0 = ln * i / n
-                a1 = ln * (i + 1) / n + (extra_end if i == n - 1 else 0.0)
-                # small overlap at segment joints so no contact falls into a gap
+            quat = (math.cos(a / 2), 0.0, 0.0, math.sin(a / 2))
+            spans = [(ln * i / n, ln * (i + 1) / n) for i in range(n)]
+            for i, (a0, a1) in enumerate(spans):
                 lo = a0 - (0.002 if i == 0 and seg > 0 else 0.0)
-                hi = a1 + (0.002 if i == n - 1 and seg < len(shape.finger_seg_len) - 1 else 0.0)
-                half_t = (r + shape.site_gap) / 2
+                hi = a1 + (0.002 if i == n - 1 and seg < nseg - 1 else 0.0)
                 cl = (lo + hi) / 2
-                cx = x0 + cl * ca + half_t * nx
-                cy = y0 + cl * sa + half_t * ny
-                # strip coordinate of the site: where a contact on its surface lies
-                mid = (a0 + min(a1, ln)) / 2 if i < n - 1 or extra_end == 0 else \
-                    (a0 + ln) / 2
-                if extra_end and i == n - 1:
-                    # the site covering the tip cap reads the cap's midpoint along the strip
-                    mid = (a0 + ln + r * 0.5) / 2
-                px = x0 + mid * ca + r * nx
-                py = y0 + mid * sa + r * ny
-                xs = ((px - base[0]) * u[0] + (py - base[1]) * u[1]) / length
-                xs = min(max(xs, 0.0), 1.0)
-                quat = (math.cos(a / 2), 0.0, 0.0, math.sin(a / 2))
-                half = ((hi - lo) / 2, half_t, shape.finger_column_z + r + shape.site_gap)
-                out.append((f"strip_{side}_{k:02d}", (cx, cy, 0.0), quat, half, side, xs))
+                mid = (a0 + a1) / 2
+                out.append((f"strip_{side}_{k:02d}",
+                            (x0 + cl * ca + half_t * nx, y0 + cl * sa + half_t * ny, 0.0),
+                            quat, ((hi - lo) / 2, half_t, half_z), side,
+                            strip_x(x0 + mid * ca + r * nx, y0 + mid * sa + r * ny)))
+                k += 1
+            if seg == nseg - 1:
+                # the tip cap: from the segment's end to the tip, this side's half
+                lo, hi = ln, ln + r + shape.site_gap
+                cl = (lo + hi) / 2
+                # a contact on the cap at half its length (sphere point at 30° from the side)
+                ax = ln + r * 0.5
+                rad = r * math.sqrt(1 - 0.25)
+                out.append((f"strip_{side}_{k:02d}",
+                            (x0 + cl * ca + half_t * nx, y0 + cl * sa + half_t * ny, 0.0),
+                            quat, ((hi - lo) / 2, half_t, half_z), side,
+                            strip_x(x0 + ax * ca + rad * nx, y0 + ax * sa + rad * ny)))
                 k += 1
     return out
 

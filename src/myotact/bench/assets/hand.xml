@@ -50,7 +50,8 @@
         <site name="strip_palmar_12" class="strip" pos="0.060757 -0.008688 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
         <site name="strip_palmar_13" class="strip" pos="0.064677 -0.009483 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
         <site name="strip_palmar_14" class="strip" pos="0.068598 -0.010277 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
-        <site name="strip_palmar_15" class="strip" pos="0.076193 -0.011817 0" quat="0.995004 0 0 -0.099833" size="0.00575 0.005 0.0185"/>
+        <site name="strip_palmar_15" class="strip" pos="0.072518 -0.011072 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
+        <site name="strip_palmar_16" class="strip" pos="0.079378 -0.012463 0" quat="0.995004 0 0 -0.099833" size="0.005 0.005 0.0185"/>
         <site name="strip_dorsal_00" class="strip" pos="0.0025 0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_dorsal_01" class="strip" pos="0.0075 0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
         <site name="strip_dorsal_02" class="strip" pos="0.0125 0.005 0" quat="1 0 0 0" size="0.0025 0.005 0.0185"/>
@@ -66,7 +67,8 @@
         <site name="strip_dorsal_12" class="strip" pos="0.062744 0.001113 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
         <site name="strip_dorsal_13" class="strip" pos="0.066664 0.000318 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
         <site name="strip_dorsal_14" class="strip" pos="0.070584 -0.000477 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
-        <site name="strip_dorsal_15" class="strip" pos="0.07818 -0.002016 0" quat="0.995004 0 0 -0.099833" size="0.00575 0.005 0.0185"/>
+        <site name="strip_dorsal_15" class="strip" pos="0.074505 -0.001271 0" quat="0.995004 0 0 -0.099833" size="0.002 0.005 0.0185"/>
+        <site name="strip_dorsal_16" class="strip" pos="0.081365 -0.002662 0" quat="0.995004 0 0 -0.099833" size="0.005 0.005 0.0185"/>
         <site name="finger_base" class="marker" pos="0 0 0"/>
         <site name="finger_tip" class="marker" pos="0.082822 -0.008059 0"/>
       </body>
@@ -110,6 +112,7 @@
     <touch name="strip_palmar_13" site="strip_palmar_13"/>
     <touch name="strip_palmar_14" site="strip_palmar_14"/>
     <touch name="strip_palmar_15" site="strip_palmar_15"/>
+    <touch name="strip_palmar_16" site="strip_palmar_16"/>
     <touch name="strip_dorsal_00" site="strip_dorsal_00"/>
     <touch name="strip_dorsal_01" site="strip_dorsal_01"/>
     <touch name="strip_dorsal_02" site="strip_dorsal_02"/>
@@ -126,6 +129,7 @@
     <touch name="strip_dorsal_13" site="strip_dorsal_13"/>
     <touch name="strip_dorsal_14" site="strip_dorsal_14"/>
     <touch name="strip_dorsal_15" site="strip_dorsal_15"/>
+    <touch name="strip_dorsal_16" site="strip_dorsal_16"/>
     <jointpos name="finger_angle" joint="finger_hinge"/>
     <jointvel name="finger_speed" joint="finger_hinge"/>
     <actuatorfrc name="motor_torque" actuator="hand_motor"/>
