@@ -112,6 +112,16 @@ def test_same_seed_same_trajectory_other_seed_differs():
     assert not np.array_equal(a[0, 2:], c[0, 2:])        # and so does the object's placement
 
 
+def test_reset_with_a_seed_repeats_a_trial():
+    b = Bench(Config.default(), seed=1)
+    b.reset(seed=42)
+    q0 = b.data.qpos.copy()
+    v0 = [b.sensor_volts()[0] for _ in range(50)]
+    b.reset(seed=42)
+    np.testing.assert_array_equal(b.data.qpos, q0)
+    assert [b.sensor_volts()[0] for _ in range(50)] == v0
+
+
 def test_reset_restores_the_start():
     b = Bench(quiet(), seed=0)
     q0 = b.data.qpos.copy()

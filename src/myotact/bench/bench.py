@@ -120,6 +120,7 @@ class Bench:
         self._strip_x = np.array([table[n][1] for n in names])
         self._strip_coord = np.array([strip_s(table[n][0], table[n][1], s_tip) for n in names])
         self._n_palmar = int(np.sum(self._strip_side == 1))
+        self._i_fcontact = adr("finger_contact")
         self._i_fangle = adr("finger_angle")
         self._i_fspeed = adr("finger_speed")
         self._i_torque = adr("motor_torque")
@@ -199,8 +200,17 @@ class Bench:
     def time(self) -> float:
         return float(self.data.time)
 
-    def reset(self) -> None:
-        """Object upright in the start bin (placement jitter from the seed), hand open at home."""
+    def reset(self, seed: int | None = None) -> None:
+        """Object upright in the start bin (placement jitter from the seed), hand open at home.
+
+        With ``seed`` the bench's generator is re-seeded first (a trial that can be re-run
+        alone: the same seed gives the same placement and sensor noise); without, the stream
+        continues.
+        """
+        if seed is not None:
+            self.seed = seed
+            self._rng = np.random.default_rng(seed)
+            self._k = _NOISE_BLOCK
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         g = self.geometry
@@ -285,7 +295,7 @@ class Bench:
     def sensor_volts(self) -> tuple[float, float]:
         """``(pressure_v, contact_v)`` as the ADC reads them: divider and strip, noise, 12 bit.
 
-        Per call: one read of the thumb pad's touch sensor, one 2×32 product over the strip's
+        Per call: one read of the thumb pad's touch sensor, one 2×34 product over the strip's
         touch sensors (total force and force moment along the strip), a pair of precomputed
         noise samples, and float arithmetic.
         """
@@ -309,8 +319,8 @@ class Bench:
                           + self._pn * self._noise[2 * k])
         # contact-location strip: force-weighted mean strip coordinate
         c = 0.0
-        if not self._cfail:
-            ftot, fmom = (self._strip_mat @ sd[self._strip]).tolist()
+        if not self._cfail and sd[self._i_fcontact] > 0.0:
+            ftot, fmom = np.dot(self._strip_mat, sd[self._strip]).tolist()
             if ftot >= self._fmin:
                 c = self._adc(self._vlo + fmom / ftot * self._vspan
                               + self._cn * self._noise[2 * k + 1])

@@ -272,6 +272,8 @@ def hand_xml(shape: HandShape = HandShape()) -> str:
     w('    <touch name="thumb_pressure" site="thumb_pad"/>')
     for name, *_ in _strip_sites(s):
         w(f'    <touch name="{name}" site="{name}"/>')
+    w('    <!-- number of contacts on the finger: lets the per-tick strip reading skip its sum -->')
+    w('    <contact name="finger_contact" body1="finger" data="found" num="1"/>')
     w('    <jointpos name="finger_angle" joint="finger_hinge"/>')
     w('    <jointvel name="finger_speed" joint="finger_hinge"/>')
     w('    <actuatorfrc name="motor_torque" actuator="hand_motor"/>')

@@ -130,6 +130,8 @@
     <touch name="strip_dorsal_14" site="strip_dorsal_14"/>
     <touch name="strip_dorsal_15" site="strip_dorsal_15"/>
     <touch name="strip_dorsal_16" site="strip_dorsal_16"/>
+    <!-- number of contacts on the finger: lets the per-tick strip reading skip its sum -->
+    <contact name="finger_contact" body1="finger" data="found" num="1"/>
     <jointpos name="finger_angle" joint="finger_hinge"/>
     <jointvel name="finger_speed" joint="finger_hinge"/>
     <actuatorfrc name="motor_torque" actuator="hand_motor"/>
