@@ -229,6 +229,19 @@ def test_offscreen_render():
     b.close()
 
 
+def test_state_snapshots_restore_the_scene_for_rendering():
+    b = Bench(quiet(), seed=0)
+    hold(b, 0.1, motor=1.0)
+    snap = b.state()
+    q, t = b.data.qpos.copy(), b.time
+    hold(b, 0.2, motor=-1.0)
+    b.set_state(snap)
+    np.testing.assert_array_equal(b.data.qpos, q)
+    assert b.time == t
+    with pytest.raises(ValueError, match="state of shape"):
+        b.set_state(snap[:-1])
+
+
 def test_bench_device_serves_emg_blocks_and_steps():
     b = Bench(quiet(), seed=0)
 

@@ -457,6 +457,25 @@ class Bench:
                 side = cross < 0
         return side
 
+    def state(self) -> np.ndarray:
+        """The full physics state (MuJoCo ``mjSTATE_FULLPHYSICS``: time, positions, velocities,
+        actuator activation, mocap target, ...): snapshot it during a trial to render a video
+        later with :meth:`set_state` and :meth:`render`."""
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        out = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, out, spec)
+        return out
+
+    def set_state(self, state) -> None:
+        """Restore a :meth:`state` snapshot (and recompute the derived quantities)."""
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.asarray(state, dtype=float)
+        n = mujoco.mj_stateSize(self.model, spec)
+        if state.shape != (n,):
+            raise ValueError(f"state of shape {state.shape}: expected ({n},) from Bench.state()")
+        mujoco.mj_setState(self.model, self.data, state, spec)
+        mujoco.mj_forward(self.model, self.data)
+
     def model_xml(self) -> str:
         """The complete, self-contained MJCF of the simulated scene (for the recording)."""
         return self.spec.to_xml()
