@@ -1,12 +1,17 @@
 """``myotact replay INPUT.csv -o OUTPUT.csv --condition standard|tactile [--config FILE]``."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 
+import myotact
 from myotact.config import CONDITION_PRESETS, Config, ConfigError
 
+_EXAMPLE = Path(myotact.__file__).resolve().parent / "data" / "example_replay.csv"
 
-@click.command(name="replay")
+
+@click.command(name="replay", epilog=f"Example recording (raw sEMG, 8 s): {_EXAMPLE}")
 @click.argument("input_csv", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "output_csv", required=True, type=click.Path(dir_okay=False),
               help="Output CSV (t, s_flexor, ..., fast_slip, slow_slip).")
@@ -19,7 +24,7 @@ def replay(input_csv: str, output_csv: str, condition: str, config_path: str | N
 
     INPUT.csv has the columns t, emg_flexor, emg_extensor (or env_flexor, env_extensor when
     emg.envelope = false), pressure, contact_raw, one row per 1 ms tick. An example recording
-    ships with the package: `python -c "import myotact.devices.replay as r; print(r.EXAMPLE)"`.
+    ships with the package (its path is below).
     """
     from myotact.devices.replay import ReplayError, replay_file
 
