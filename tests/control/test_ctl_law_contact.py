@@ -64,3 +64,15 @@ def test_contact_with_other_tip():
     assert d.step(2.5) == (ContactSide.DORSAL, pytest.approx(0.25 / 0.6))  # s = 0.75
     assert d.step(0.49) == (ContactSide.NONE, 0.0)
     assert math.isclose(d.step(0.5)[1], 0.0)
+
+
+def test_motor_adapter_maps_to_the_voltage_range():
+    from myotact.control import MotorAdapter
+    m = MotorAdapter(1.5, 6.0)
+    assert m.volts(0.0) == 0.0
+    assert m.volts(1.0) == pytest.approx(6.0) and m.volts(-1.0) == pytest.approx(-6.0)
+    assert m.volts(0.5) == pytest.approx(3.75) and m.volts(-0.5) == pytest.approx(-3.75)
+    assert m.volts(1e-9) == pytest.approx(1.5)           # any command moves the motor
+    assert m.volts(float("nan")) == 0.0 and m.volts(7.0) == pytest.approx(6.0)
+    with pytest.raises(ValueError, match="v_min"):
+        MotorAdapter(5.0, 2.0)

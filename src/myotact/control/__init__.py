@@ -13,7 +13,7 @@ from myotact.control.contact import ContactDecoder
 from myotact.control.controller import Controller, resolve_condition
 from myotact.control.envelope import EnvelopeFilter
 from myotact.control.feedback import TactorCommand
-from myotact.control.law import Normaliser, ProportionalLaw
+from myotact.control.law import MotorAdapter, Normaliser, ProportionalLaw
 from myotact.control.pressure import GraspDetector, PressureFilter, hold_last_good
 from myotact.control.reflex import (OverGrasp, ReflexPulse, SlipCore, SlipDetector, SlipEvents,
                                     detect_slips)
@@ -23,5 +23,5 @@ __all__ = [
     "Controller", "resolve_condition", "calibrate", "rezero", "Calibration", "CalibrationError",
     "detect_slips", "SlipEvents", "TactorSynth", "EnvelopeFilter", "TactorCommand", "Normaliser",
     "ProportionalLaw", "ContactDecoder", "PressureFilter", "GraspDetector", "hold_last_good",
-    "OverGrasp", "ReflexPulse", "SlipCore", "SlipDetector",
+    "OverGrasp", "ReflexPulse", "SlipCore", "SlipDetector", "MotorAdapter",
 ]

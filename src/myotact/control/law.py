@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from myotact.control.calibration import Calibration
 
-__all__ = ["Normaliser", "ProportionalLaw"]
+__all__ = ["Normaliser", "ProportionalLaw", "MotorAdapter"]
 
 
 class Normaliser:
@@ -44,3 +44,33 @@ class ProportionalLaw:
         if d < 0.0:
             return 0.0, s_extensor
         return 0.0, 0.0
+
+
+class MotorAdapter:
+    """§3.3: the net command ``motor`` (−1..1) as the hand motor's signed drive voltage.
+
+    The paper normalises each command "between the minimum and maximum voltages for the
+    Ottobock hand's motor": a non-zero command ``m`` drives ``sign(m)·(v_min + (v_max − v_min)·|m|)``
+    volts, 0 drives 0 V. A device for real hardware uses it; the bench takes ``motor`` itself.
+    (No config keys: the voltages are the hand's, given by the device that drives it.)
+    """
+
+    __slots__ = ("v_min", "v_max")
+
+    def __init__(self, v_min: float, v_max: float):
+        if not (0.0 <= v_min < v_max):
+            raise ValueError(f"motor voltages v_min = {v_min!r}, v_max = {v_max!r}: expected "
+                             "0 ≤ v_min < v_max")
+        self.v_min = float(v_min)
+        self.v_max = float(v_max)
+
+    def volts(self, motor: float) -> float:
+        if not -1.0 <= motor <= 1.0:          # NaN included: the safe state
+            if motor != motor:
+                return 0.0
+            motor = 1.0 if motor > 0 else -1.0
+        if motor > 0.0:
+            return self.v_min + (self.v_max - self.v_min) * motor
+        if motor < 0.0:
+            return -(self.v_min - (self.v_max - self.v_min) * motor)
+        return 0.0
