@@ -1,7 +1,6 @@
 """The bench loads, the hand opens and closes with the motor, a scripted grasp lifts the object."""
 import numpy as np
 
-from myotact.bench import Bench
 from myotact.bench.scripted import grasp_and_lift, hold
 from myotact.devices.base import Device
 from myotact.devices.bench import BenchDevice

@@ -8,7 +8,7 @@ import pytest
 from myotact.bench import Bench, geometry
 from myotact.bench.handgen import ASSET, hand_xml
 from myotact.bench.scene import SCENE_XML
-from myotact.bench.scripted import close_until, hold, move_wrist
+from myotact.bench.scripted import hold, move_wrist
 from myotact.bench.sensors import adc_quantise, divider_volts, force_from_volts, strip_s
 from myotact.config import Config, ConfigError
 from myotact.devices.bench import BenchDevice

@@ -274,3 +274,23 @@ def test_hand_cannot_be_pushed_open_at_zero_command(assert_healthy):
     hold(b, 0.3)
     assert abs(d.qpos[m.jnt_qposadr[m.joint("finger_hinge").id]] - q0) < 0.005
     assert_healthy(b)
+
+
+def test_clumsy_random_moves_stay_physical(assert_healthy):
+    """Seeded random, smooth wrist moves around the start bin (into the plate and bins, with
+    random motor commands): no MuJoCo warning, finite state, the object never leaves the scene."""
+    rng = np.random.default_rng(7)
+    b = Bench(Config.default(), seed=1)
+    g = b.geometry
+    for _ in range(12):
+        target = g.grasp_pos + rng.normal(0.0, 0.04, 3)
+        target[2] = max(target[2], g.plate_top_z - 0.03)
+        yaw = rng.normal(0.0, 0.3)
+        quat = (math.cos(math.pi / 4 + yaw / 2), 0.0, 0.0, math.sin(math.pi / 4 + yaw / 2))
+        move_wrist(b, target, speed_m_s=rng.uniform(0.05, 0.4), quat=quat,
+                   motor=float(rng.uniform(-1, 1)))
+        hold(b, 0.1, motor=float(rng.uniform(-1, 1)))
+        assert b.warnings() == {}
+    pos = b.truth().object_pos
+    assert abs(pos[0]) < 0.5 and abs(pos[1]) < 0.5 and pos[2] > g.table_top_z - 0.01
+    assert_healthy(b)

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from myotact.bench import geometry as geo
-from myotact.bench.handgen import HandShape, strip_axis, strip_site_table
+from myotact.bench.handgen import HandShape, finger_polyline, strip_axis, strip_site_table
 from myotact.bench.scene import build_spec, motor_constants
 from myotact.bench.sensors import strip_s
 from myotact.config import Config
@@ -97,6 +97,7 @@ class Bench:
         shape = HandShape()
         _, u, self.finger_length_m = strip_axis(shape)
         self._strip_u = np.array([u[0], u[1], 0.0])
+        self._finger_pts = np.array(finger_polyline(shape))
         self.spec = build_spec(cfg, finger_length_m=self.finger_length_m)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
@@ -442,8 +443,7 @@ class Bench:
         return out
 
     def _palmar_side(self, local: np.ndarray) -> bool:
-        from myotact.bench.handgen import finger_polyline
-        pts = np.array(finger_polyline(HandShape()))
+        pts = self._finger_pts
         # nearest segment; palmar = right of the segment direction (towards −y of the finger)
         best, side = math.inf, True
         for a, b in zip(pts[:-1], pts[1:]):
