@@ -167,7 +167,7 @@ class BenchConfig:
 
     # --- bench keys ---
     # hand and arm (SensorHand Speed-like; docs/bench.md)
-    finger_speed_m_s: float = key(0.30, "m/s", "fingertip speed at full motor command (|motor| = 1)",
+    finger_speed_m_s: float = key(0.30, "m/s", "fingertip speed at full motor command (motor = ±1)",
                                   lo=0.0, lo_open=True, hi=2.0)
     grip_force_max_n: float = key(100.0, "N", "grip force at motor stall, at the nominal lever "
                                   "grip_lever_m", lo=0.0, lo_open=True, hi=500.0)
