@@ -167,15 +167,16 @@ class BenchConfig:
 
     # --- bench keys ---
     # hand and arm (SensorHand Speed-like; docs/bench.md)
-    finger_speed_m_s: float = key(0.30, "m/s", "fingertip speed at full motor command (motor = ±1)",
-                                  lo=0.0, lo_open=True, hi=2.0)
+    finger_speed_m_s: float = key(0.30, "m/s", "fingertip speed at full motor command "
+                                  "(motor = ±1)", lo=0.0, lo_open=True, hi=2.0)
     grip_force_max_n: float = key(100.0, "N", "grip force at motor stall, at the nominal lever "
                                   "grip_lever_m", lo=0.0, lo_open=True, hi=500.0)
     grip_lever_m: float = key(0.12, "m", "effective lever converting grip_force_max_n to the "
-                              "motor's stall torque (finger lever plus the coupled thumb's)", lo=0.01, hi=0.5)
-    stall_travel_rad: float = key(0.40, "rad", "set-point lead over the finger angle at which the "
-                                  "motor reaches its stall torque (grip stiffness; also the wind-up "
-                                  "limit)", lo=0.001, hi=1.0)
+                              "motor's stall torque (finger lever plus the coupled thumb's)",
+                              lo=0.01, hi=0.5)
+    stall_travel_rad: float = key(0.40, "rad", "set-point lead over the finger angle at which "
+                                  "the motor reaches its stall torque (grip stiffness; also the "
+                                  "wind-up limit)", lo=0.001, hi=1.0)
     counterweight_fraction: float = key(0.8, "1", "share of the hand's weight carried by the "
                                         "counterweight (400 g of 500 g)", lo=0.0, hi=1.0)
     wrist_weld_timeconst_s: float = key(0.02, "s", "time constant of the soft weld of the hand to "

@@ -132,7 +132,8 @@ def test_reset_restores_the_start():
 
 
 def test_pressure_curve_matches_the_agreed_divider():
-    # the team's agreed curve (brief): 1 N → 0.45 V, 2.5 N → 1.0 V, 10 N → 2.5 V, 100 N → 4.55 V
+    # the team's agreed curve (team brief): 1 N → 0.45 V, 2.5 N → 1.0 V, 10 N → 2.5 V,
+    # 100 N → 4.55 V
     for f, v in ((1.0, 0.4545), (2.5, 1.0), (10.0, 2.5), (100.0, 4.545)):
         assert abs(divider_volts(f) - v) < 0.001
     f = np.logspace(-3, 3, 200)

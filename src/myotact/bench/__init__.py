@@ -18,7 +18,8 @@ if "MUJOCO_GL" not in _os.environ:
         _os.environ["MUJOCO_GL"] = "osmesa"
         _os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 
-from myotact.bench.bench import Bench, BenchError, BenchProprioception, TrueContact, Truth  # noqa: E402
+from myotact.bench.bench import (Bench, BenchError, BenchProprioception,  # noqa: E402
+                                  TrueContact, Truth)
 from myotact.bench.geometry import Geometry, nominal_geometry  # noqa: E402
 
 __all__ = ["Bench", "BenchError", "BenchProprioception", "TrueContact", "Truth", "Geometry",

@@ -6,8 +6,8 @@
     bench.set_motor(0.5)                           # net motor command, −1 (open) .. 1 (close)
     bench.step()                                   # 1 ms
     pressure_v, contact_v = bench.sensor_volts()   # what the controller sees
-    bench.truth()                                  # motion capture and force plate (recording, scoring)
-    bench.proprioception()                         # what the person senses of their own arm and hand
+    bench.truth()                                  # motion capture, force plate (recording/scoring)
+    bench.proprioception()                         # what a person senses of own arm and hand
 
 The per-tick path (``set_motor``, ``step``, ``sensor_volts``) reads touch sensors declared in the
 model (``sensordata``) and does a few float operations; nothing scans contacts in Python.

@@ -73,7 +73,7 @@ class Geometry:
     object_start_pos: np.ndarray      # centre of the object standing in the start bin
     object_place_pos: np.ndarray      # centre of the object standing in the end bin
     hand_quat: np.ndarray             # task orientation of the hand
-    grasp_pos: np.ndarray             # wrist position of a good grasp of the object in the start bin
+    grasp_pos: np.ndarray             # wrist of a good grasp of the object in the start bin
     pregrasp_pos: np.ndarray          # wrist before the approach: 6 cm back from grasp_pos
     place_pos: np.ndarray             # wrist position that sets the held object down in the end bin
     home_pos: np.ndarray              # wrist at reset: hand open, 15 cm above and in front

@@ -7,7 +7,8 @@
 ``emg_source`` supplies the raw sEMG (V) of each tick, from a simulated participant. It is one of
 
 * a callable ``emg_source(t) -> (flexor_v, extensor_v)``;
-* an object with ``emg_block(n) -> ndarray (n, 2)`` (e.g. :class:`myotact.participants.Participant`):
+* an object with ``emg_block(n) -> ndarray (n, 2)`` (e.g. a
+  :class:`myotact.participants.Participant`):
   the device pulls ``block`` ticks at a time and serves them one per tick;
 * ``None``: zeros (rest).
 
