@@ -13,8 +13,9 @@ withdraw; about 8 s simulated) runs as a closed loop, per 1 ms tick:
 The wrist targets and motor commands of that run are recorded and replayed as the *bare*
 baseline: the same trajectory, the same contacts, only ``mj_step`` and the two array writes.
 The figure of SYSTEM.md §10 is (simulated s / wall s of the closed loop) ÷ (the same of bare
-stepping), in the same process, median of ``--repeats`` alternating runs. Then a breakdown of the
-per-tick cost of each part, measured on the grasped object.
+stepping), in the same process, median of ``--repeats`` alternating runs; the same ratio of CPU
+(thread) time is printed too, as it is less disturbed by other processes on a shared machine.
+Then a breakdown of the per-tick CPU cost of each part, measured on the grasped object.
 """
 from __future__ import annotations
 
@@ -107,11 +108,11 @@ def closed_loop_timed(cfg, condition, seed, path, emg):
     dev.push_emg(emg)
     rows = path.tolist()
     step, read, write, target = ctrl.step, dev.read, dev.write, bench.set_wrist_target
-    t0 = time.perf_counter()
+    c0, t0 = time.thread_time(), time.perf_counter()
     for k in range(len(rows)):
         target(rows[k])
         write(step(read()))
-    return bench, time.perf_counter() - t0
+    return bench, time.perf_counter() - t0, time.thread_time() - c0
 
 
 def bare(cfg, seed, rec_mocap, rec_ctrl):
@@ -119,12 +120,12 @@ def bare(cfg, seed, rec_mocap, rec_ctrl):
     m, d = bench.model, bench.data
     mocap = d.mocap_pos
     ctrl = d.ctrl
-    t0 = time.perf_counter()
+    c0, t0 = time.thread_time(), time.perf_counter()
     for k in range(len(rec_ctrl)):
         mocap[0] = rec_mocap[k]
         ctrl[0] = rec_ctrl[k]
         mujoco.mj_step(m, d)
-    return bench, time.perf_counter() - t0
+    return bench, time.perf_counter() - t0, time.thread_time() - c0
 
 
 def bare_batched(cfg, seed, n):
@@ -136,10 +137,11 @@ def bare_batched(cfg, seed, n):
 
 
 def per_call_us(fn, n=5000):
-    t0 = time.perf_counter()
+    """CPU time per call (thread time: robust against other processes on a shared machine)."""
+    t0 = time.thread_time()
     for _ in range(n):
         fn()
-    return (time.perf_counter() - t0) / n * 1e6
+    return (time.thread_time() - t0) / n * 1e6
 
 
 def main() -> None:
@@ -166,25 +168,29 @@ def main() -> None:
     print(f"trial: {n} ticks ({n / 1000:.2f} s simulated), condition {args.condition}, "
           f"object placed in the end bin: {placed}; warnings: {bench.warnings() or 'none'}")
 
-    walls_closed, walls_bare = [], []
+    walls_closed, walls_bare, cpu_closed, cpu_bare = [], [], [], []
     for _ in range(args.repeats):
-        _, w = bare(cfg, args.seed, rec_mocap, rec_ctrl)
+        _, w, c = bare(cfg, args.seed, rec_mocap, rec_ctrl)
         walls_bare.append(w)
-        _, w = closed_loop_timed(cfg, args.condition, args.seed, path, emg)
+        cpu_bare.append(c)
+        _, w, c = closed_loop_timed(cfg, args.condition, args.seed, path, emg)
         walls_closed.append(w)
-    wb, wc = statistics.median(walls_bare), statistics.median(walls_closed)
-    wbb = statistics.median(bare_batched(cfg, args.seed, n) for _ in range(args.repeats))
+        cpu_closed.append(c)
+    med = statistics.median
+    wb, wc, cb, cc = med(walls_bare), med(walls_closed), med(cpu_bare), med(cpu_closed)
+    wbb = med(bare_batched(cfg, args.seed, n) for _ in range(args.repeats))
     rt_b, rt_c = n / 1000 / wb, n / 1000 / wc
-    print(f"bare mj_step (replayed inputs): {n / wb:9.0f} steps/s  {wb / n * 1e6:6.1f} µs/tick  "
-          f"(real-time factor {rt_b:.1f})")
-    print(f"closed loop (sensors+controller): {n / wc:7.0f} steps/s  {wc / n * 1e6:6.1f} µs/tick  "
-          f"(real-time factor {rt_c:.1f})")
-    print(f"RATIO closed/bare = {rt_c / rt_b:.3f}   (SYSTEM.md §10 target ≥ 0.5, goal 0.8)")
+    print(f"bare mj_step (replayed inputs):   {n / wb:7.0f} steps/s  {wb / n * 1e6:6.1f} µs/tick "
+          f"wall, {cb / n * 1e6:5.1f} µs CPU  (real-time factor {rt_b:.1f})")
+    print(f"closed loop (sensors+controller): {n / wc:7.0f} steps/s  {wc / n * 1e6:6.1f} µs/tick "
+          f"wall, {cc / n * 1e6:5.1f} µs CPU  (real-time factor {rt_c:.1f})")
+    print(f"RATIO closed/bare = {rt_c / rt_b:.3f} wall-clock, {cb / cc:.3f} CPU time   "
+          f"(SYSTEM.md §10 target ≥ 0.5, goal 0.8)")
     print(f"(for reference: mj_step(m, d, n) in C, object resting in the bin: "
-          f"{wbb / n * 1e6:.1f} µs/tick)")
+          f"{wbb / n * 1e6:.1f} µs/tick wall)")
 
     # breakdown on the grasped object (the contact-rich state of most of a trial)
-    bench2, _ = closed_loop_timed(cfg, args.condition, args.seed, path[:2500], emg[:2500])
+    bench2, *_ = closed_loop_timed(cfg, args.condition, args.seed, path[:2500], emg[:2500])
     ctrl = Controller(cfg, args.condition)
     dev = BenchDevice(bench2, lambda t: (0.0, 0.0))
     m, d = bench2.model, bench2.data
@@ -201,7 +207,7 @@ def main() -> None:
         "controller.step": lambda: ctrl.step(frame),
         "bench.set_motor": lambda: bench2.set_motor(cmd.motor),
     }
-    print("per-tick cost of each part (µs, grasped object):")
+    print("per-tick CPU cost of each part (µs, grasped object):")
     for name, fn in parts.items():
         mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
         print(f"  {name:36s} {per_call_us(fn, 3000):6.1f}")
