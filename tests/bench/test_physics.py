@@ -294,3 +294,26 @@ def test_clumsy_random_moves_stay_physical(assert_healthy):
     pos = b.truth().object_pos
     assert abs(pos[0]) < 0.5 and abs(pos[1]) < 0.5 and pos[2] > g.table_top_z - 0.01
     assert_healthy(b)
+
+
+def test_strip_senses_a_bin_wall_on_the_back_of_the_finger(assert_healthy):
+    """Any contact reads: sweeping the open hand sideways into the start bin's outer wall (just
+    below its rim) touches the wall with the back of the finger."""
+    cfg = quiet()
+    b = Bench(cfg, seed=0)
+    g = b.geometry
+    rim = g.start_bin_centre[2] + g.start_bin_size[2]
+    wall_x = g.start_bin_centre[0] + g.start_bin_size[0] / 2
+    start = np.array([wall_x + 0.08, -0.125, rim - 0.005])
+    move_wrist(b, start + [0, 0, 0.06], speed_m_s=0.3, quat=g.hand_quat)
+    move_wrist(b, start, speed_m_s=0.1, quat=g.hand_quat)
+    assert b.sensor_volts()[1] == 0.0
+    move_wrist(b, start - [0.06, 0, 0], speed_m_s=0.03, quat=g.hand_quat)
+    contacts = [c for c in b.contacts() if c.side]
+    assert contacts and {c.other_geom for c in contacts} == {"start_bin_wall_px"}
+    assert all(c.side.name == "DORSAL" for c in contacts)
+    side, x_read = _decode(b.sensor_volts()[1], cfg)
+    f = np.array([c.normal_force_n for c in contacts])
+    assert side == "dorsal"
+    assert abs(x_read - float(np.array([c.x for c in contacts]) @ f / f.sum())) < 0.05
+    assert_healthy(b)
