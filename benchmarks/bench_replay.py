@@ -23,7 +23,7 @@ import numpy as np
 from myotact.config import Config
 from myotact.control import Controller
 from myotact.devices.replay import (example_signals, read_replay_csv, replay_arrays,
-                                    write_input_csv, write_replay_csv)
+                                    replay_file, write_input_csv, write_replay_csv)
 from myotact.signals import SensorFrame
 
 
@@ -36,7 +36,9 @@ def machine() -> str:
                 break
     except OSError:
         pass
-    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+            f"{platform.system()}; load average {load} (shared machine)")
 
 
 def step_costs(cfg, condition, data) -> np.ndarray:
@@ -78,13 +80,18 @@ def main() -> None:
                 t2 = time.perf_counter()
                 write_replay_csv(dst, frames)
                 t3 = time.perf_counter()
+                del frames
+                t4 = time.perf_counter()
+                replay_file(src, dst, cfg, condition)      # what `myotact replay` runs
+                t5 = time.perf_counter()
                 for k, v in (("read", t1 - t0), ("control", t2 - t1), ("write", t3 - t2),
-                             ("total", t3 - t0)):
+                             ("total", t5 - t4)):
                     best[k] = min(best[k], v)
             us = {k: v / n * 1e6 for k, v in best.items()}
             print(f"replay {condition:8s}: {us['total']:5.1f} µs/tick incl. CSV I/O "
-                  f"(read {us['read']:.1f}, controller {us['control']:.1f}, "
-                  f"write {us['write']:.1f}); best of {args.repeat}")
+                  f"(replay_file, streaming; parts measured apart: read {us['read']:.1f}, "
+                  f"controller {us['control']:.1f}, write {us['write']:.1f}); "
+                  f"best of {args.repeat}")
     print()
     env_cfg = cfg.replace(emg={"envelope": False})
     env_data = type(data)(data.t, *__import__("myotact.control", fromlist=["EnvelopeFilter"])
@@ -94,22 +101,28 @@ def main() -> None:
     for label, c, dd in (("raw sEMG, envelope per tick", cfg, data),
                          ("envelopes in (envelope off)", env_cfg, env_data)):
         for condition in ("standard", "tactile"):
-            us = step_costs(c, condition, dd)
+            # the quietest of `repeat` runs (lowest median): a shared machine preempts
+            us = min((step_costs(c, condition, dd) for _ in range(args.repeat)),
+                     key=lambda a: float(np.median(a)))
             print(f"step alone, {label}, {condition:8s}: p50 {np.percentile(us, 50):.2f} µs, "
                   f"p99 {np.percentile(us, 99):.2f} µs, mean {us.mean():.2f} µs")
     # block-wise vs per-tick envelope, same run
     from myotact.control import EnvelopeFilter
     x = np.column_stack([data.emg_flexor, data.emg_extensor])
-    t0 = time.perf_counter()
-    EnvelopeFilter(cfg).process(x)
-    t1 = time.perf_counter()
-    f = EnvelopeFilter(cfg)
-    st = f.step
-    for a, b in x.tolist():
-        st(a, b)
-    t2 = time.perf_counter()
-    print(f"\nenvelope: block-wise {(t1 - t0) / n * 1e6:.2f} µs/tick, per tick "
-          f"{(t2 - t1) / n * 1e6:.2f} µs/tick (ratio {(t2 - t1) / (t1 - t0):.0f}x)")
+    block, tick = [], []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        EnvelopeFilter(cfg).process(x)
+        t1 = time.perf_counter()
+        st = EnvelopeFilter(cfg).step
+        for a, b in x.tolist():
+            st(a, b)
+        t2 = time.perf_counter()
+        block.append(t1 - t0)
+        tick.append(t2 - t1)
+    print(f"\nenvelope: block-wise {min(block) / n * 1e6:.2f} µs/tick, per tick "
+          f"{min(tick) / n * 1e6:.2f} µs/tick (ratio {min(tick) / min(block):.0f}x, best of "
+          f"{args.repeat})")
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ One tick k (dt = 1 ms), in this order:
    palmar contact, ``u_c ← u_c·exp(−K·p)``;
 8. ``motor = u_c − u_o``.
 
-Fault (any input NaN, ±inf or beyond ±``INPUT_LIMIT_V``; a non-finite ``t``): the command of
+Fault (any input NaN, None, ±inf or beyond ±``INPUT_LIMIT_V``; a non-finite ``t``): the command of
 the tick is the safe state —
 ``s``, ``u``, ``motor``, tactor all 0, contact none, ``fault = 1`` — and never an exception.
 No block's state is poisoned: every input channel is replaced by its last good value (0 before
@@ -46,6 +46,13 @@ _PALMAR = int(ContactSide.PALMAR)
 _NONE = int(ContactSide.NONE)
 
 
+def _usable(x) -> bool:
+    try:
+        return -INPUT_LIMIT_V < x < INPUT_LIMIT_V
+    except TypeError:
+        return False
+
+
 def resolve_condition(condition: str | Condition) -> Condition:
     """A :class:`Condition` from its name (``standard``, ``tactile``) or itself."""
     if isinstance(condition, Condition):
@@ -74,6 +81,13 @@ class Controller:
         self.slip = SlipDetector(cfg.reflex)
         self.pulse = ReflexPulse(cfg.reflex) if self.condition.reflexes else None
         self.over_grasp = OverGrasp(cfg.reflex) if self.condition.reflexes else None
+        self._bind()
+        self.reset()
+
+    _BOUND = ("_env_f", "_env_x", "_p_step", "_norm_step", "_law_step", "_contact_step",
+              "_grasp_step", "_slip_step")
+
+    def _bind(self) -> None:
         # per-tick functions of the blocks, bound once (their state stays in the blocks)
         ch = self.envelope.channels
         self._env_f = ch[0].step if self.envelope.enabled else None
@@ -84,7 +98,13 @@ class Controller:
         self._contact_step = self.contact.step
         self._grasp_step = self.grasp.step
         self._slip_step = self.slip.step
-        self.reset()
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k not in self._BOUND}
+
+    def __setstate__(self, state) -> None:
+        self.__dict__.update(state)
+        self._bind()
 
     # -- state ------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -128,8 +148,12 @@ class Controller:
         last = self._last
         lim = INPUT_LIMIT_V
         # a chained comparison is False for NaN, so this also catches NaN and ±inf
-        if (-lim < ef < lim and -lim < ex < lim and -lim < p < lim and -lim < v < lim
-                and t - t == 0.0):
+        try:
+            good = (-lim < ef < lim and -lim < ex < lim and -lim < p < lim and -lim < v < lim
+                    and t - t == 0.0)
+        except TypeError:                       # None or a non-number: a missing sample
+            good = False
+        if good:
             fault = False
             last[0] = ef
             last[1] = ex
@@ -137,7 +161,7 @@ class Controller:
             last[3] = v
         else:
             fault = True
-            ef, ex, p, v = (x if -lim < x < lim else last[i]
+            ef, ex, p, v = (float(x) if _usable(x) else last[i]
                             for i, x in enumerate((ef, ex, p, v)))
             last[0], last[1], last[2], last[3] = ef, ex, p, v
 
