@@ -47,7 +47,7 @@ HAND_QUAT = (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))
 #: middle of the fingers' palmar surface), m
 GRASP_POINT_HAND = (0.154, -0.002)
 #: height of the hand's mid-plane above the object's base in a good grasp (the fingers, 3.2 cm
-#: wide, clear the start bin's rim by 5 mm and the object's top by 1 cm)
+#: wide, clear the start bin's rim by 7 mm and stay 8 mm below the object's top)
 GRASP_HEIGHT_ABOVE_BASE_M = 0.096
 
 
