@@ -14,6 +14,16 @@ def test_reset_object_in_start_bin(bench, assert_healthy):
     assert abs(tr.object_pos[2] - g.object_start_pos[2]) < 0.001
     # the plate is tared: it carries only the object's weight
     assert abs(tr.plate_force_n - bench.config.bench.object_mass_kg * 9.81) < 0.02
+    # the four load cells share it by the lever rule: the start bin is at -x, near cells 1 and 4
+    cells = tr.load_cells_n
+    assert abs(cells.sum() - tr.plate_force_n) < 1e-9
+    m = bench.model
+    xy = np.array([m.geom(f"load_cell_{i}").pos[:2] for i in range(1, 5)])
+    ox, oy = tr.object_pos[:2]
+    expected = tr.plate_force_n * (0.25 + ox * xy[:, 0] / (4 * 0.15 ** 2)
+                                   + oy * xy[:, 1] / (4 * 0.08 ** 2))
+    np.testing.assert_allclose(cells, expected, atol=0.005)
+    assert cells[0] > 3 * cells[1]
     assert abs(tr.aperture_m - g.open_aperture_m) < 0.005
     assert bench.sensor_volts()[1] == 0.0
     assert_healthy(bench)
