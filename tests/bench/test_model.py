@@ -291,3 +291,22 @@ def test_controller_runs_unchanged_on_the_bench_and_the_reflex_limits_grip():
         assert b.warnings() == {}
     assert forces["standard"] > 50.0
     assert 1.0 < forces["tactile"] < 0.5 * forces["standard"]
+
+
+def test_trial_video_from_state_snapshots(tmp_path):
+    from myotact.bench.video import StateRecorder, render_states, write_gif
+    b = Bench(quiet(), seed=0)
+    rec = StateRecorder(b, fps=20)
+    hold(b, 0.2, motor=1.0, on_tick=lambda bb: rec.tick())
+    assert len(rec.states) == 5                 # at 1, 50, 100, 150, 200 ms
+    q_end = b.data.qpos.copy()
+    try:
+        frames = render_states(b, rec.states, width=96, height=72)
+    except Exception as exc:                      # no GL at all on this machine
+        pytest.skip(f"offscreen rendering unavailable: {exc}")
+    np.testing.assert_array_equal(b.data.qpos, q_end)       # the bench is left as it was
+    assert len(frames) == 5 and frames[0].shape == (72, 96, 3)
+    assert not np.array_equal(frames[0], frames[-1])         # the hand closed meanwhile
+    out = write_gif(frames, tmp_path / "trial.gif", fps=20)
+    assert out.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    b.close()
