@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from myotact.bench import Bench
+from myotact.bench import bench as bench_module
 from myotact.config import Config
 
 
@@ -21,3 +22,19 @@ def _assert_healthy(b: Bench) -> None:
 @pytest.fixture
 def assert_healthy():
     return _assert_healthy
+
+
+@pytest.fixture(autouse=True)
+def every_bench_stays_healthy(monkeypatch):
+    """After every test: each Bench it created raised no MuJoCo warning and is finite."""
+    created: list = []
+    original = bench_module.Bench.__init__
+
+    def tracking_init(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        created.append(self)
+
+    monkeypatch.setattr(bench_module.Bench, "__init__", tracking_init)
+    yield
+    for b in created:
+        _assert_healthy(b)
