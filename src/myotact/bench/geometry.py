@@ -75,8 +75,8 @@ class Geometry:
     hand_quat: np.ndarray             # task orientation of the hand
     grasp_pos: np.ndarray             # wrist of a good grasp of the object in the start bin
     pregrasp_pos: np.ndarray          # wrist before the approach: 6 cm back from grasp_pos
-    place_pos: np.ndarray             # wrist position that sets the held object down in the end bin
-    home_pos: np.ndarray              # wrist at reset: hand open, 15 cm above and in front
+    place_pos: np.ndarray             # wrist that stands the held object in the end bin
+    home_pos: np.ndarray              # wrist at reset: 12 cm back from grasp_pos, 10 cm up
     rezero_pos: np.ndarray            # behind the force plate (the paper's re-zero position)
     approach_dir: np.ndarray          # horizontal unit vector of the approach (hand x)
     finger_dir: np.ndarray            # horizontal unit vector from the thumb towards the fingers
@@ -85,7 +85,8 @@ class Geometry:
     closing_speed_m_s: float          # fingertip speed at full command
 
     def wrist_for_object(self, object_centre) -> np.ndarray:
-        """Wrist position that grasps an upright object whose centre is at ``object_centre``."""
+        """Wrist position (hand in ``hand_quat``) that grasps an upright object whose centre is
+        at ``object_centre`` at the good spot."""
         c = np.asarray(object_centre, float)
         base_z = c[2] - self.object_length_m / 2
         g = _rot_z90((GRASP_POINT_HAND[0], GRASP_POINT_HAND[1], 0.0))
@@ -119,7 +120,7 @@ def nominal_geometry(*, closing_speed_m_s: float = 0.30) -> Geometry:
         closing_speed_m_s=closing_speed_m_s,
     )
     grasp = g.wrist_for_object(obj_start)
-    # placing: the object is carried 1 cm above its resting height and let down by the hand
+    # placing: the same grip, with the object standing on the end bin's floor
     place = g.wrist_for_object(obj_place)
     object.__setattr__(g, "grasp_pos", grasp)
     object.__setattr__(g, "pregrasp_pos", grasp - 0.06 * approach)
