@@ -39,6 +39,8 @@ class HandShape:
     thumb_seg_len: tuple = (0.045, 0.030)
     thumb_seg_dir: tuple = (0.0, -0.10)
     thumb_radius: float = 0.0085
+    thumb_pad_start_m: float = 0.025                # pressure pad: from here (along the thumb)
+                                                    # to the tip: its distal two thirds
     q_close: float = 0.73                           # finger hinge range 0 .. q_close (tips meet)
     thumb_ratio: float = 0.75                       # thumb angle = ratio · finger angle
     sites_per_side: int = 16                        # touch sites per side along the
@@ -236,19 +238,19 @@ def hand_xml(shape: HandShape = HandShape()) -> str:
         (x0, y0), (x1, y1) = tp[i], tp[i + 1]
         w(f'        <geom name="thumb_pad{i + 1}" class="pad" size="{_f(s.thumb_radius)}" '
           f'fromto="{_f(x0)} {_f(y0)} 0 {_f(x1)} {_f(y1)} 0"/>')
-    # pressure sensor: palmar (+y) half of the distal thumb segment and its tip cap
+    # pressure sensor: one box over the palmar (+y) face of the thumb from pad_start_m (along
+    # the thumb's base line) to the tip cap; its lower face lies just palmar of the distal
+    # segment's axis, so contacts on the back of the thumb are not counted
     (x0, y0), (x1, y1) = tp[-2], tp[-1]
     a = s.thumb_seg_dir[-1]
-    ln = s.thumb_seg_len[-1]
     r = s.thumb_radius
-    half_t = (r + s.site_gap) / 2
-    nx, ny = -math.sin(a), math.cos(a)
-    lo, hi = 0.1 * ln, ln + r
-    cl = (lo + hi) / 2
-    cx, cy = x0 + cl * math.cos(a) + half_t * nx, y0 + cl * math.sin(a) + half_t * ny
+    tip_x, tip_y = x1 + r * math.cos(a), y1 + r * math.sin(a)
+    lo_x, hi_x = s.thumb_pad_start_m, tip_x + s.site_gap
+    lo_y = min(0.0, y1) - 0.001
+    hi_y = r + s.site_gap
     w(f'        <site name="thumb_pad" class="strip" rgba="1 0.4 0.1 0.3" '
-      f'pos="{_f(cx)} {_f(cy)} 0" quat="{_f(math.cos(a / 2))} 0 0 {_f(math.sin(a / 2))}" '
-      f'size="{_f((hi - lo) / 2)} {_f(half_t)} {_f(r + s.site_gap)}"/>')
+      f'pos="{_f((lo_x + hi_x) / 2)} {_f((lo_y + hi_y) / 2)} 0" '
+      f'size="{_f((hi_x - lo_x) / 2)} {_f((hi_y - lo_y) / 2)} {_f(r + s.site_gap)}"/>')
     w(f'        <site name="thumb_tip" class="marker" pos="{_f(x1 + r * math.cos(a))} '
       f'{_f(y1 + r * math.sin(a))} 0"/>')
     w('      </body>')

@@ -77,7 +77,7 @@
         <inertial pos="0.03 0.005 0" mass="0.04" diaginertia="0.000008 0.00002 0.00002"/>
         <geom name="thumb_pad1" class="pad" size="0.0085" fromto="0 0 0 0.045 0 0"/>
         <geom name="thumb_pad2" class="pad" size="0.0085" fromto="0.045 0 0 0.07485 -0.002995 0"/>
-        <site name="thumb_pad" class="strip" rgba="1 0.4 0.1 0.3" pos="0.066195 0.003401 0" quat="0.99875 0 0 -0.049979" size="0.01775 0.0055 0.011"/>
+        <site name="thumb_pad" class="strip" rgba="1 0.4 0.1 0.3" pos="0.055404 0.003502 0" size="0.030404 0.007498 0.011"/>
         <site name="thumb_tip" class="marker" pos="0.083308 -0.003844 0"/>
       </body>
     </body>
