@@ -317,3 +317,23 @@ def test_strip_senses_a_bin_wall_on_the_back_of_the_finger(assert_healthy):
     assert side == "dorsal"
     assert abs(x_read - float(np.array([c.x for c in contacts]) @ f / f.sum())) < 0.05
     assert_healthy(b)
+
+
+def test_proportional_grip_option_stalls_at_a_force_proportional_to_the_command():
+    forces = {}
+    for u in (0.3, 1.0):
+        b = Bench(quiet(proportional_grip=True), seed=0)
+        approach(b)
+        hold(b, 1.2, motor=u)                     # keeps closing against the object
+        forces[u] = b.truth().pressure_force_n
+        hold(b, 0.3, motor=0.0)                   # the gear holds it
+        assert abs(b.truth().pressure_force_n - forces[u]) < 0.05 * forces[u]
+    assert 70.0 < forces[1.0] < 130.0
+    assert 0.2 < forces[0.3] / forces[1.0] < 0.4
+    # a lighter command after a hard squeeze does not loosen the grip
+    b = Bench(quiet(proportional_grip=True), seed=0)
+    approach(b)
+    hold(b, 1.0, motor=1.0)
+    f_hard = b.truth().pressure_force_n
+    hold(b, 0.5, motor=0.2)
+    assert abs(b.truth().pressure_force_n - f_hard) < 0.05 * f_hard

@@ -105,6 +105,8 @@ class Bench:
         self._mc = motor_constants(cfg, self.finger_length_m)
         self._omega_max = self._mc["omega_max"]
         self._travel = cfg.stall_travel_rad
+        self._prop_grip = cfg.proportional_grip
+        self._act_prev = 0.0
 
         def adr(name: str) -> int:
             return int(m.sensor_adr[m.sensor(name).id])
@@ -230,6 +232,7 @@ class Bench:
         d.ctrl[:] = 0.0
         d.act[:] = 0.0
         self._motor = 0.0
+        self._act_prev = 0.0
         mujoco.mj_forward(m, d)
         # let the object settle on the bin floor, then start the clock
         mujoco.mj_step(m, d, 200)
@@ -282,12 +285,20 @@ class Bench:
         d.ctrl[0] = motor * self._omega_max
         if motor > 0.0:                    # stalled: no wind-up beyond the stall torque
             q = d.qpos[self._qadr_finger]
-            if d.act[0] > q + self._travel:
+            if self._prop_grip:
+                # the motor stalls at a torque ∝ command; a lead already above that (a harder
+                # squeeze before) is held by the self-locking gear, neither raised nor lowered
+                cap = q + self._travel * motor
+                a = d.act[0]
+                if a > cap:
+                    d.act[0] = max(cap, min(a, self._act_prev))
+            elif d.act[0] > q + self._travel:
                 d.act[0] = q + self._travel
         elif motor < 0.0:
             q = d.qpos[self._qadr_finger]
             if d.act[0] < q - self._travel:
                 d.act[0] = q - self._travel
+        self._act_prev = d.act[0]
 
     def step(self, n: int = 1) -> None:
         """Advance ``n`` ticks of 1 ms."""
