@@ -177,8 +177,8 @@ class BenchConfig:
     stall_travel_rad: float = key(0.40, "rad", "set-point lead over the finger angle at which "
                                   "the motor reaches its stall torque (grip stiffness; also the "
                                   "wind-up limit)", lo=0.001, hi=1.0)
-    proportional_grip: bool = key(False, "-", "true: the motor stalls at a torque ∝ |motor| (a "
-                                  "DC motor at stall; grip force stops rising at |motor| × "
+    proportional_grip: bool = key(False, "-", "true: the motor stalls at a torque ∝ the command "
+                                  "(a DC motor at stall; grip force stops rising at command × "
                                   "grip_force_max_n, the SensorHand's proportional grip); false: "
                                   "the grip keeps rising to the maximum while closing continues")
     counterweight_fraction: float = key(0.8, "1", "share of the hand's weight carried by the "
