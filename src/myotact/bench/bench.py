@@ -6,8 +6,8 @@
     bench.set_motor(0.5)                           # net motor command, −1 (open) .. 1 (close)
     bench.step()                                   # 1 ms
     pressure_v, contact_v = bench.sensor_volts()   # what the controller sees
-    bench.truth()                                  # motion capture and force plate (recording, scoring)
-    bench.proprioception()                         # what the person senses of their own arm and hand
+    bench.truth()                                  # motion capture, force plate (recording/scoring)
+    bench.proprioception()                         # what a person senses of own arm and hand
 
 The per-tick path (``set_motor``, ``step``, ``sensor_volts``) reads touch sensors declared in the
 model (``sensordata``) and does a few float operations; nothing scans contacts in Python.
@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from myotact.bench import geometry as geo
-from myotact.bench.handgen import HandShape, strip_axis, strip_site_table
+from myotact.bench.handgen import HandShape, finger_polyline, strip_axis, strip_site_table
 from myotact.bench.scene import build_spec, motor_constants
 from myotact.bench.sensors import strip_s
 from myotact.config import Config
@@ -97,6 +97,7 @@ class Bench:
         shape = HandShape()
         _, u, self.finger_length_m = strip_axis(shape)
         self._strip_u = np.array([u[0], u[1], 0.0])
+        self._finger_pts = np.array(finger_polyline(shape))
         self.spec = build_spec(cfg, finger_length_m=self.finger_length_m)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
@@ -104,6 +105,8 @@ class Bench:
         self._mc = motor_constants(cfg, self.finger_length_m)
         self._omega_max = self._mc["omega_max"]
         self._travel = cfg.stall_travel_rad
+        self._prop_grip = cfg.proportional_grip
+        self._act_prev = 0.0
 
         def adr(name: str) -> int:
             return int(m.sensor_adr[m.sensor(name).id])
@@ -229,6 +232,7 @@ class Bench:
         d.ctrl[:] = 0.0
         d.act[:] = 0.0
         self._motor = 0.0
+        self._act_prev = 0.0
         mujoco.mj_forward(m, d)
         # let the object settle on the bin floor, then start the clock
         mujoco.mj_step(m, d, 200)
@@ -281,12 +285,20 @@ class Bench:
         d.ctrl[0] = motor * self._omega_max
         if motor > 0.0:                    # stalled: no wind-up beyond the stall torque
             q = d.qpos[self._qadr_finger]
-            if d.act[0] > q + self._travel:
+            if self._prop_grip:
+                # the motor stalls at a torque ∝ command; a lead already above that (a harder
+                # squeeze before) is held by the self-locking gear, neither raised nor lowered
+                cap = q + self._travel * motor
+                a = d.act[0]
+                if a > cap:
+                    d.act[0] = max(cap, min(a, self._act_prev))
+            elif d.act[0] > q + self._travel:
                 d.act[0] = q + self._travel
         elif motor < 0.0:
             q = d.qpos[self._qadr_finger]
             if d.act[0] < q - self._travel:
                 d.act[0] = q - self._travel
+        self._act_prev = d.act[0]
 
     def step(self, n: int = 1) -> None:
         """Advance ``n`` ticks of 1 ms."""
@@ -442,8 +454,7 @@ class Bench:
         return out
 
     def _palmar_side(self, local: np.ndarray) -> bool:
-        from myotact.bench.handgen import finger_polyline
-        pts = np.array(finger_polyline(HandShape()))
+        pts = self._finger_pts
         # nearest segment; palmar = right of the segment direction (towards −y of the finger)
         best, side = math.inf, True
         for a, b in zip(pts[:-1], pts[1:]):

@@ -47,7 +47,7 @@ HAND_QUAT = (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))
 #: middle of the fingers' palmar surface), m
 GRASP_POINT_HAND = (0.154, -0.002)
 #: height of the hand's mid-plane above the object's base in a good grasp (the fingers, 3.2 cm
-#: wide, clear the start bin's rim by 5 mm and the object's top by 1 cm)
+#: wide, clear the start bin's rim by 7 mm and stay 8 mm below the object's top)
 GRASP_HEIGHT_ABOVE_BASE_M = 0.096
 
 
@@ -73,10 +73,10 @@ class Geometry:
     object_start_pos: np.ndarray      # centre of the object standing in the start bin
     object_place_pos: np.ndarray      # centre of the object standing in the end bin
     hand_quat: np.ndarray             # task orientation of the hand
-    grasp_pos: np.ndarray             # wrist position of a good grasp of the object in the start bin
+    grasp_pos: np.ndarray             # wrist of a good grasp of the object in the start bin
     pregrasp_pos: np.ndarray          # wrist before the approach: 6 cm back from grasp_pos
-    place_pos: np.ndarray             # wrist position that sets the held object down in the end bin
-    home_pos: np.ndarray              # wrist at reset: hand open, 15 cm above and in front
+    place_pos: np.ndarray             # wrist that stands the held object in the end bin
+    home_pos: np.ndarray              # wrist at reset: 12 cm back from grasp_pos, 10 cm up
     rezero_pos: np.ndarray            # behind the force plate (the paper's re-zero position)
     approach_dir: np.ndarray          # horizontal unit vector of the approach (hand x)
     finger_dir: np.ndarray            # horizontal unit vector from the thumb towards the fingers
@@ -85,7 +85,8 @@ class Geometry:
     closing_speed_m_s: float          # fingertip speed at full command
 
     def wrist_for_object(self, object_centre) -> np.ndarray:
-        """Wrist position that grasps an upright object whose centre is at ``object_centre``."""
+        """Wrist position (hand in ``hand_quat``) that grasps an upright object whose centre is
+        at ``object_centre`` at the good spot."""
         c = np.asarray(object_centre, float)
         base_z = c[2] - self.object_length_m / 2
         g = _rot_z90((GRASP_POINT_HAND[0], GRASP_POINT_HAND[1], 0.0))
@@ -119,7 +120,7 @@ def nominal_geometry(*, closing_speed_m_s: float = 0.30) -> Geometry:
         closing_speed_m_s=closing_speed_m_s,
     )
     grasp = g.wrist_for_object(obj_start)
-    # placing: the object is carried 1 cm above its resting height and let down by the hand
+    # placing: the same grip, with the object standing on the end bin's floor
     place = g.wrist_for_object(obj_place)
     object.__setattr__(g, "grasp_pos", grasp)
     object.__setattr__(g, "pregrasp_pos", grasp - 0.06 * approach)
