@@ -1,0 +1,80 @@
+"""Assembling the self-contained report.html: inline CSS, images as base64 data URIs, no link
+to anything outside the file."""
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+CSS = """
+body { font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; color: #222; margin: 0;
+       background: #f4f5f7; }
+main { max-width: 1180px; margin: 0 auto; padding: 24px 32px 48px; background: white; }
+h1 { font-size: 1.6em; margin: 0 0 4px; }
+h2 { font-size: 1.25em; border-bottom: 2px solid #3b6fb6; padding-bottom: 3px; margin-top: 2em; }
+h3 { font-size: 1.05em; margin: 1.4em 0 0.4em; }
+p { line-height: 1.5; }
+.meta { color: #555; font-size: 0.9em; }
+.results p { text-align: justify; max-width: 60em; }
+.notes { background: #fff8e1; border-left: 4px solid #f0b400; padding: 8px 14px; margin: 14px 0;
+         font-size: 0.9em; }
+.notes li { margin: 3px 0; }
+.note { color: #7a5c00; font-style: italic; font-size: 0.9em; }
+figure { margin: 1.2em 0; }
+figure img { max-width: 100%; height: auto; border: 1px solid #e3e3e3; }
+figcaption { font-size: 0.88em; color: #333; margin-top: 6px; max-width: 62em; line-height: 1.45; }
+table { border-collapse: collapse; font-size: 0.86em; margin: 6px 0 14px; }
+th, td { padding: 4px 9px; text-align: right; border-bottom: 1px solid #ddd; }
+th { background: #eef2f8; border-bottom: 2px solid #aab; }
+td:first-child, th:first-child { text-align: left; }
+tr:hover td { background: #fafbfd; }
+td.na { color: #999; }
+td.sig { font-weight: bold; }
+.paper { color: #5b6770; }
+nav { font-size: 0.9em; margin: 8px 0 0; }
+nav a { color: #3b6fb6; margin-right: 14px; text-decoration: none; }
+"""
+
+
+def esc(text) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def img_tag(png: Path, alt: str) -> str:
+    data = base64.b64encode(png.read_bytes()).decode("ascii")
+    return f'<img src="data:image/png;base64,{data}" alt="{esc(alt)}">'
+
+
+def figure(png: Path, alt: str, caption: str) -> str:
+    return (f"<figure>{img_tag(png, alt)}<figcaption>{caption}</figcaption></figure>")
+
+
+def note(text: str) -> str:
+    return f'<p class="note">{esc(text)}</p>'
+
+
+def table(headers: list[str], rows: list[list], caption: str | None = None,
+          classes: list[list[str]] | None = None) -> str:
+    """An HTML table; cells are escaped text. ``classes`` gives per-cell CSS classes."""
+    out = ["<table>"]
+    if caption:
+        out.append(f"<caption>{esc(caption)}</caption>")
+    out.append("<tr>" + "".join(f"<th>{esc(h)}</th>" for h in headers) + "</tr>")
+    for i, row in enumerate(rows):
+        cells = []
+        for j, cell in enumerate(row):
+            cls = classes[i][j] if classes and i < len(classes) and j < len(classes[i]) else ""
+            if str(cell) in ("NA", "—", "") and not cls:
+                cls = "na"
+            attr = f' class="{cls}"' if cls else ""
+            cells.append(f"<td{attr}>{esc(cell)}</td>")
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    out.append("</table>")
+    return "".join(out)
+
+
+def page(title: str, body: list[str]) -> str:
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
+            f"<title>{esc(title)}</title><style>{CSS}</style></head>"
+            f"<body><main>{''.join(body)}</main></body></html>\n")
