@@ -1,0 +1,246 @@
+"""The report of a study folder: self-contained HTML, the figures, the numbers from stats.json."""
+from __future__ import annotations
+
+import base64
+import json
+import re
+import shutil
+import sys
+
+import h5py
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from PIL import Image
+
+from myotact.report import ReportError, build_report
+from myotact.report import text as T
+from myotact.report.build import FIGURE_NAMES
+
+
+def _html(path) -> str:
+    return path.read_text(encoding="utf-8")
+
+
+def _plain(html: str) -> str:
+    """The visible text of the report (tags removed, entities decoded)."""
+    import html as h
+    return h.unescape(re.sub(r"<[^>]+>", " ", re.sub(r"<style>.*?</style>", "", html, flags=re.S)))
+
+
+# --------------------------------------------------------------------------- the full report
+def test_report_is_self_contained(built_study):
+    root, html_path = built_study
+    assert html_path == root / "report.html" and html_path.is_file()
+    html = _html(html_path)
+    srcs = re.findall(r'\bsrc\s*=\s*"([^"]*)"', html)
+    assert srcs and all(s.startswith("data:image/png;base64,") for s in srcs)
+    hrefs = re.findall(r'\bhref\s*=\s*"([^"]*)"', html)
+    assert all(h.startswith("#") for h in hrefs), hrefs
+    for external in ("<link", "<script", "@import", "url(", "http://", "https://"):
+        assert external not in html, external
+    assert "<style>" in html
+
+
+def test_every_figure_is_a_sensible_png_embedded_in_the_html(built_study):
+    root, html_path = built_study
+    html = _html(html_path)
+    for name in FIGURE_NAMES.values():
+        png = root / "figures" / name
+        assert png.is_file(), name
+        with Image.open(png) as im:
+            im.verify()
+        with Image.open(png) as im:
+            assert im.format == "PNG"
+            w, h = im.size
+            pixels = np.asarray(im.convert("L"), dtype=float)
+        assert 500 <= w <= 4000 and 300 <= h <= 4000, (name, im.size)
+        assert pixels.std() > 10, f"{name} looks blank"
+        assert base64.b64encode(png.read_bytes()).decode() in html, f"{name} not embedded"
+
+
+def test_results_paragraph_numbers_match_stats_json(built_study):
+    root, html_path = built_study
+    stats = json.loads((root / "stats.json").read_text())
+    text = _plain(_html(html_path))
+    lev = stats["levene"]["score"]
+    # R's Levene F for the example data is 16.64 (example_study.R.json), p = 0.0011
+    assert f"F(1,14) = {lev['statistic']:.2f}" in text
+    assert ("There was a significant difference in the variance of the scores between groups "
+            f"(F(1,14) = {lev['statistic']:.2f}, p < 0.01)") in text
+    la = stats["levene"]["look_away"]
+    assert f"(F(1,12) = {la['statistic']:.2f}, p = {la['pvalue']:.2f})" in text
+    hl = stats["manova"]["hotelling_lawley"]
+    assert (f"T = {hl['statistic']:.2f}, F(2,13) = {hl['F']:.2f}, p < 0.01") in text
+    w = stats["welch"]["score"]
+    assert f"t({w['df']:.2f}) = {w['statistic']:.2f}, p = {w['pvalue']:.3f}" in text
+    assert "This difference was not significant" in text
+    tr = stats["welch"]["time_remaining"]
+    assert f"(M = {T.fmt_stat_value(tr['mean_standard'])}, SE = " \
+           f"{T.fmt_stat_value(tr['se_standard'])})" in text
+    lda = stats["lda"]["score_time"]
+    assert f"score (b = {lda['coefficients']['score']:.2f})" in text
+    assert f"error {100 * lda['error_resubstitution']:.1f}%" in text
+    ats = stats["np_manova"]["anova_type"]
+    assert f"= {ats['statistic']:.2f}, p = {ats['pvalue']:.2f}" in text
+    assert "did not show a significant effect of condition on exploration rate" in text
+
+
+def test_paper_values_are_shown_beside_the_study(built_study):
+    _, html_path = built_study
+    text = _plain(_html(html_path))
+    # the paper's Results: score 0.63 ± 0.10 vs 0.82 ± 0.01, time remaining 16.9 ± 3.74 ...
+    for printed in ("0.63 ± 0.10", "0.82 ± 0.01", "16.9 ± 3.74", "18.6 ± 0.78", "0.19 ± 0.05",
+                    "0.56 ± 0.05", "0.67 ± 0.05", "0.08 ± 0.01", "0.07 ± 0.007"):
+        assert printed in text, printed
+    assert "F(1,14) = 7.26" in text and "F(1,14) = 12.86" in text
+
+
+def test_representative_trial_is_a_successful_tactile_trial_with_a_slip(built_study):
+    root, html_path = built_study
+    text = _plain(_html(html_path))
+    m = re.search(r"participant (\w+), trial (\d+), score ([\d.]+); a successful trial with a "
+                  r"fast slip", text)
+    assert m, "Fig. 3 caption does not name a successful tactile trial with a fast slip"
+    pid, trial = m.group(1), int(m.group(2))
+    with h5py.File(root / "sessions" / f"{pid}.h5") as h5:
+        assert h5["meta"].attrs["condition"] == "tactile"
+        node = h5["trials"][f"{trial:03d}"]
+        assert bool(node.attrs["completed"])
+        assert node["fast_slip"][()].sum() >= 1
+    assert "Fast slips (1)" in text
+
+
+def test_no_sessions_folder_degrades_with_a_note(study):
+    shutil.rmtree(study / "sessions")
+    html = _html(build_report(study))
+    assert "No sessions/ folder" in html
+    assert not (study / "figures" / FIGURE_NAMES["traces"]).exists()
+    assert (study / "figures" / FIGURE_NAMES["performance"]).is_file()
+    assert "There was a significant difference in the variance of the scores" in _plain(html)
+
+
+def test_study_without_a_tactile_trial_omits_the_traces(tmp_path):
+    from make_study import make_study
+    root = make_study(tmp_path / "s", sessions={"S01": ("standard", [True])})
+    text = _plain(_html(build_report(root)))
+    assert "no recorded tactile trial" in text
+    assert not (root / "figures" / FIGURE_NAMES["traces"]).exists()
+
+
+def test_missing_values_and_missing_stats_do_not_crash(study):
+    (study / "stats.json").unlink()
+    p = study / "participants.csv"
+    lines = p.read_text().splitlines()
+    header = lines[0].split(",")
+    col = header.index("fast_slip_rate")
+    out = [lines[0]]
+    for line in lines[1:]:
+        cells = line.split(",")
+        cells[col] = ""          # fast slip rate missing for everyone (pressure sensor failed)
+        out.append(",".join(cells))
+    p.write_text("\n".join(out) + "\n")
+    html = _html(build_report(study))
+    text = _plain(html)
+    assert "Fig. 5 omitted" in text
+    try:
+        from myotact.stats import analyse  # noqa: F401
+    except ImportError:
+        assert "stats.json is missing and myotact.stats.analyse is not available" in text
+    else:
+        assert (study / "stats.json").is_file()
+
+
+def test_corrupt_session_file_is_skipped_with_a_note(study):
+    (study / "sessions" / "T02.h5").write_bytes(b"not an hdf5 file")
+    text = _plain(_html(build_report(study)))
+    assert "T02.h5" in text and "not a readable HDF5 recording" in text
+    assert (study / "figures" / FIGURE_NAMES["traces"]).is_file()  # T01 still drawn
+
+
+def test_rendering_impossible_is_a_note(study, monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", "no-such-backend")
+    text = _plain(_html(build_report(study)))
+    assert "Scene frame omitted: offscreen rendering is not possible here" in text
+    assert not (study / "figures" / FIGURE_NAMES["scene"]).exists()
+
+
+def test_survey_table(study):
+    stats = json.loads((study / "stats.json").read_text())
+    stats["survey"] = {
+        "Mental Effort": {"test": "welch", "statistic": -0.55, "df": 10.5, "pvalue": 0.59,
+                          "r": 0.17, "mean_standard": 56.2, "se_standard": 9.28,
+                          "mean_tactile": 62.0, "se_tactile": 4.78,
+                          "levene": {"statistic": 1.2, "df1": 1, "df2": 14, "pvalue": 0.29}},
+        "Time Pressure": {"test": "wilcoxon", "statistic": 37.5, "pvalue": 0.60, "r": -0.13,
+                          "median_standard": 65.0, "iqr_standard": 20.0,
+                          "median_tactile": 38.0, "iqr_tactile": 37.75,
+                          "levene": {"statistic": 2.1, "df1": 1, "df2": 14, "pvalue": 0.17}},
+    }
+    (study / "stats.json").write_text(json.dumps(stats))
+    text = _plain(_html(build_report(study)))
+    assert "Table I" in text
+    assert "t(10.50) = -0.55" in text and "W = 37.5" in text
+    assert "No significant differences were found between the conditions" in text
+    assert "interquartile range" in text
+
+
+# --------------------------------------------------------------------------- malformed input
+@pytest.mark.parametrize("edit, message", [
+    (lambda s: s.replace("S02,standard,0.3333", "S02,standard,zero"),
+     r"participants\.csv, line 3: column 'score' has 'zero'"),
+    (lambda s: s.replace("T01,tactile", "T01,vibro"),
+     r"participants\.csv, line 10: condition 'vibro'"),
+    (lambda s: s.replace("time_remaining,", "remaining_time,", 1),
+     r"participants\.csv: missing column\(s\) time_remaining"),
+    (lambda s: "", r"participants\.csv: the file is empty"),
+])
+def test_malformed_participants_csv_is_a_clear_error(study, edit, message):
+    p = study / "participants.csv"
+    p.write_text(edit(p.read_text()))
+    with pytest.raises(ReportError, match=message):
+        build_report(study)
+
+
+def test_malformed_stats_json_names_the_line(study):
+    (study / "stats.json").write_text('{"levene": {\n  "score": oops}\n}')
+    with pytest.raises(ReportError, match=r"stats\.json, line 2, column \d+: not valid JSON"):
+        build_report(study)
+
+
+def test_not_a_study_folder(tmp_path):
+    with pytest.raises(ReportError, match="no such study folder"):
+        build_report(tmp_path / "nope")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ReportError, match="neither participants.csv nor trials.csv"):
+        build_report(tmp_path / "empty")
+
+
+def test_not_computable_entry_is_shown_with_its_reason(study):
+    stats = json.loads((study / "stats.json").read_text())
+    stats["levene"]["look_away"] = {"n": 3, "reason": "group tactile has fewer than two "
+                                                      "participants with look_away"}
+    (study / "stats.json").write_text(json.dumps(stats))
+    text = _plain(_html(build_report(study)))
+    assert "not computable: group tactile has fewer than two participants" in text
+    assert "looking away from the visual target between the groups (F(1,12)" not in text
+
+
+# --------------------------------------------------------------------------- CLI
+def test_cli_report(study):
+    from myotact.cli import main
+    shutil.rmtree(study / "sessions")
+    result = CliRunner().invoke(main, ["report", str(study)])
+    assert result.exit_code == 0, result.output
+    assert result.output.strip().endswith("report.html")
+
+
+def test_cli_report_error_exit(tmp_path):
+    import subprocess
+    from pathlib import Path
+    src = Path(__file__).resolve().parents[2] / "src"
+    proc = subprocess.run([sys.executable, "-m", "myotact", "report", str(tmp_path / "none")],
+                          capture_output=True, text=True, env={"PYTHONPATH": str(src),
+                                                               "PATH": "/usr/bin:/bin"})
+    assert proc.returncode != 0
+    assert "no such study folder" in proc.stderr
