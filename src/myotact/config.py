@@ -166,6 +166,55 @@ class StudyConfig:
     """Keys of the protocol, scoring and metrics (myotact.study)."""
 
     # --- study keys ---
+    # protocol (paper §II-D)
+    limit_s: float = key(60.0, "s", "time limit of one trial", lo=0.0, lo_open=True, hi=3600.0)
+    trials: int = key(20, "1", "trials per participant", lo=1, hi=1000)
+    participants: int = key(16, "1", "participants of the simulated study (balanced groups)",
+                            lo=2, hi=10000)
+    practice_vision_successes: int = key(2, "1", "practice with vision ends after this many "
+                                         "successes", lo=0, hi=100)
+    practice_vision_max_s: float = key(600.0, "s", "practice with vision: safety limit of its "
+                                       "total duration", lo=0.0, hi=36000.0)
+    practice_blind_s: float = key(300.0, "s", "practice without vision (gaze on the wall target)",
+                                  lo=0.0, hi=36000.0)
+    practice_blind_successes: int = key(2, "1", "practice without vision ends early after this "
+                                        "many successes", lo=0, hi=100)
+    calibration_window_s: float = key(5.0, "s", "each of the rest, flexion-MVC and extension-MVC "
+                                      "recordings of the calibration", lo=0.1, hi=60.0)
+    workers: int = key(0, "1", "worker processes of `myotact study`; 0 = all cores", lo=0, hi=1024)
+    # scoring geometry tolerances (docs/study.md, "Scoring")
+    lift_margin_m: float = key(0.005, "m", "1/3: the object's lowest point must be this far above "
+                               "the start-bin rim (or, outside the bin, above the table)",
+                               lo=0.0, hi=0.1)
+    near_radius_m: float = key(0.06, "m", "2/3: horizontal distance of the carried object's "
+                               "centre to the end-bin centre below this", lo=0.0, lo_open=True,
+                               hi=0.5)
+    footprint_tol_m: float = key(0.01, "m", "1: the object's lowest point may be this far outside "
+                                 "the end-bin footprint (wall thickness, tilt)", lo=0.0, hi=0.1)
+    rest_speed_m_per_s: float = key(0.02, "m/s", "1: the object rests when its speed is below "
+                                    "this", lo=0.0, lo_open=True, hi=1.0)
+    settle_s: float = key(0.2, "s", "1: placed, resting and released continuously for this long "
+                          "before the experimenter's button", lo=0.0, hi=10.0)
+    success_floor_s: float = key(0.1, "s", "time remaining of a success right at the limit "
+                                 "(paper: 0.1 s)", lo=0.0, hi=10.0)
+    # metrics (docs/study.md, "Metrics")
+    grasp_fallback_s: float = key(1.0, "s", "pressure sensor failed: the grasp is the first "
+                                  "palmar contact held this long", lo=0.0, lo_open=True, hi=60.0)
+    failed_sensors: str = key("", "-", "injected sensor failures, space-separated "
+                              "PARTICIPANT:SENSOR with SENSOR pressure, contact or gaze, "
+                              "e.g. \"P03:pressure P11:gaze\"; their metrics become missing")
+    # XDF import (LabRecorder): stream names
+    xdf_emg: str = key("myotact.emg", "-", "XDF import: name of the sEMG stream")
+    xdf_pressure: str = key("myotact.pressure", "-", "XDF import: name of the pressure stream")
+    xdf_contact: str = key("myotact.contact", "-", "XDF import: name of the contact stream")
+    xdf_motor: str = key("myotact.motor", "-", "XDF import: name of the motor-command stream "
+                         "(u_close, u_open, motor)")
+    xdf_markers: str = key("myotact.markers", "-", "XDF import: name of the marker stream "
+                           "(trial start/end)")
+    xdf_gaze: str = key("myotact.gaze", "-", "XDF import: name of the gaze stream (1 channel: "
+                        "1 = on the wall target's area of interest)")
+    xdf_mocap: str = key("myotact.mocap", "-", "XDF import: name of the object motion-capture "
+                         "stream (x, y, z in m; optional)")
 
 
 @dataclass(frozen=True)
