@@ -198,6 +198,9 @@ class StudyConfig:
     success_floor_s: float = key(0.1, "s", "time remaining of a success right at the limit "
                                  "(paper: 0.1 s)", lo=0.0, hi=10.0)
     # metrics (docs/study.md, "Metrics")
+    contact_debounce_s: float = key(0.02, "s", "a contact onset counts only after at least this "
+                                    "long without contact (sensor chatter is one contact)",
+                                    lo=0.0, hi=10.0)
     grasp_fallback_s: float = key(1.0, "s", "pressure sensor failed: the grasp is the first "
                                   "palmar contact held this long", lo=0.0, lo_open=True, hi=60.0)
     failed_sensors: str = key("", "-", "injected sensor failures, space-separated "
