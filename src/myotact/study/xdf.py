@@ -25,7 +25,7 @@ from ``trial_start`` to ``trial_end`` (the experimenter's button).
 
 Every stream is put on the 1 kHz trial clock (t = 0 at ``trial_start``) by holding its last
 sample (zero-order hold; NaN before its first). ``contact_side``/``contact_x`` are decoded from
-``contact_raw`` with the ``[contact]`` config exactly as SYSTEM.md §9 step 2. A stream that is
+``contact_raw`` by the controller's ``ContactDecoder`` (SYSTEM.md §9 step 2). A stream that is
 absent makes its sensor count as failed, so its metrics are missing.
 """
 from __future__ import annotations
@@ -136,18 +136,13 @@ def _hold(stream: dict | None, t_abs: np.ndarray, channels: int) -> np.ndarray |
 
 
 def _decode_contact(v: np.ndarray, config: Config) -> tuple[np.ndarray, np.ndarray]:
-    """SYSTEM.md §9 step 2, vectorised."""
-    c = config.contact
-    contact = np.isfinite(v) & (v >= c.threshold_v)
-    s = np.clip((np.nan_to_num(v) - c.v_lo) / (c.v_hi - c.v_lo), 0.0, 1.0)
-    palmar = contact & (s < c.s_tip)
-    dorsal = contact & ~palmar
-    side = np.full(v.shape, int(ContactSide.NONE), dtype=np.int8)
-    side[palmar] = int(ContactSide.PALMAR)
-    side[dorsal] = int(ContactSide.DORSAL)
-    x = np.zeros(v.shape)
-    x[palmar] = s[palmar] / c.s_tip
-    x[dorsal] = (1.0 - s[dorsal]) / (1.0 - c.s_tip)
+    """SYSTEM.md §9 step 2, by the controller's own (stateless) decoder, sample by sample."""
+    from myotact.control import ContactDecoder
+    step = ContactDecoder(config.contact).step
+    side = np.empty(v.shape, dtype=np.int8)
+    x = np.empty(v.shape)
+    for k, vk in enumerate(v.tolist()):
+        side[k], x[k] = step(vk)          # NaN: not ≥ threshold → no contact
     return side, x
 
 
