@@ -171,3 +171,16 @@ def test_bad_trial_input_is_named(tmp_path):
     with pytest.raises(ValueError, match="calibration value"):
         w.write_calibration({"offset_flexor": float("nan")})
     assert SessionReader(tmp_path / "P06.h5").trials() == []
+
+
+def test_finish_marks_the_session_complete(tmp_path):
+    p = tmp_path / "P07.h5"
+    w = SessionWriter(p, "P07", "tactile", 0, None, extra_meta={"participant_seed": 12345})
+    t, sig = trial_data(50, 0)
+    w.write_trial(1, attrs(1), sig, t)
+    assert not SessionReader(p).finished
+    w.finish(simulated_s=123.5, steps=120000)
+    r = SessionReader(p)
+    assert r.finished and r.meta["simulated_s"] == 123.5 and r.meta["participant_seed"] == 12345
+    with pytest.raises(SessionFileError, match="closed"):
+        w.write_trial(2, attrs(2), sig, t)

@@ -3,7 +3,8 @@
 ::
 
     /meta              attrs participant, condition, seed, software_version, config_toml, created
-                       (+ failed_sensors, format)
+                       (+ format, failed_sensors, finished, and the session summary once
+                       finished: simulated_s, steps, wall_s, ...)
     /meta/model_xml    the complete MJCF of the simulated scene (absent for hardware sessions)
     /calibration       attrs: offsets and thresholds (the [calibration] section)
     /trials/NNN        attrs score, time_remaining, completed, duration_s (+ any extra attrs)
@@ -90,7 +91,8 @@ class SessionWriter:
 
     def __init__(self, path: str | Path, participant: str, condition: str, seed: int,
                  config: Any = None, model_xml: str | None = None, *,
-                 failed_sensors: Iterable[str] = (), resume: bool = False) -> None:
+                 failed_sensors: Iterable[str] = (), resume: bool = False,
+                 extra_meta: Mapping[str, Any] | None = None) -> None:
         self.path = Path(path)
         self.participant = str(participant)
         self.condition = str(condition)
@@ -120,6 +122,9 @@ class SessionWriter:
             meta.attrs["config_toml"] = _config_toml(config)
             meta.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat()
             meta.attrs["failed_sensors"] = " ".join(sorted(set(failed_sensors)))
+            meta.attrs["finished"] = False
+            for k, v in (extra_meta or {}).items():
+                meta.attrs[str(k)] = v
             if model_xml is not None:
                 meta.create_dataset("model_xml", data=str(model_xml),
                                     dtype=h5py.string_dtype("utf-8"))
@@ -189,6 +194,17 @@ class SessionWriter:
             f.flush()
         self.done.append(int(index))
 
+    def finish(self, **summary: Any) -> None:
+        """Mark the session complete (``/meta`` attr ``finished``), with summary attributes
+        (e.g. simulated_s, steps, wall_s), and close the writer."""
+        self._check_open()
+        with _open(self.path, "a") as f:
+            for k, v in summary.items():
+                f["meta"].attrs[str(k)] = v
+            f["meta"].attrs["finished"] = True
+            f.flush()
+        self.close()
+
     def close(self) -> None:
         self._closed = True
 
@@ -231,6 +247,11 @@ class SessionReader:
                 raise SessionFileError(f"{self.path}: no /trials group")
             self._trials = sorted(int(k) for k, g in f["trials"].items()
                                   if k.isdigit() and g.attrs.get(_COMMITTED, False))
+
+    @property
+    def finished(self) -> bool:
+        """True once the writer called :meth:`SessionWriter.finish` (all trials recorded)."""
+        return bool(self.meta.get("finished", False))
 
     @property
     def failed_sensors(self) -> set[str]:

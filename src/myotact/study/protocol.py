@@ -1,0 +1,185 @@
+"""The protocol of one simulated session (paper §II-D, SYSTEM.md §6).
+
+For one participant (a :class:`myotact.participants.Participant`):
+
+1. **don and calibrate** — the participant's three 5 s windows of synthetic sEMG (rest, flexion
+   MVC, extension MVC) go through the real :func:`myotact.control.calibrate`; a
+   :class:`~myotact.control.CalibrationError` makes the participant repeat it (at most 3 times);
+   the participant learns the thresholds (:meth:`Participant.learn_calibration`);
+2. **practice with vision** until ``practice_vision_successes`` (2) successes (at most
+   ``practice_vision_max_s`` in all);
+3. **practice without vision**, ``practice_blind_s`` (5 min), ending early after
+   ``practice_blind_successes`` (2) successes; the last practice trial is cut at the time left;
+4. **trials** 1…N of at most ``limit_s`` (60 s) with the gaze on the wall target, each one
+   closed loop of :func:`myotact.study.trial.run_trial`, recorded and committed one by one.
+
+Practice trials are simulated (they count in ``simulated_s``) but not recorded. Every random draw
+comes from the participant's own seed, so a session is the same whichever worker runs it.
+
+Injected sensor failures (``[study] failed_sensors``): a failed pressure or contact sensor reads
+0 V for the whole session on the bench (the controller sees a dead sensor; its reflexes cannot
+act), and a failed eye tracker records no ``gaze_on_target``; the session's ``/meta`` lists them,
+and :mod:`.metrics` makes their metrics missing.
+"""
+from __future__ import annotations
+
+import inspect
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from myotact.config import Config
+
+__all__ = ["SessionSummary", "run_session", "session_rng"]
+
+
+@dataclass(frozen=True)
+class SessionSummary:
+    participant: str
+    condition: str
+    trials: int
+    simulated_s: float
+    steps: int
+    wall_s: float
+    practice_trials: int
+    calibration_attempts: int
+
+
+def session_rng(participant_seed: int, phase: int, index: int) -> np.random.Generator:
+    """The generator of one phase (0 calibration, 1 practice with vision, 2 blind, 3 trials)
+    and index of a participant's session — independent of anything run before it."""
+    return np.random.default_rng([int(participant_seed) % 2**63, phase, index])
+
+
+def _call_run_trial(run_trial: Callable, participant, bench, controller, *, limit_s: float,
+                    rng, vision: bool, trial_index: int, scorer_geometry) -> Any:
+    """Call the participants engineer's run_trial with the keywords it accepts."""
+    params = inspect.signature(run_trial).parameters
+    kw: dict[str, Any] = {"limit_s": limit_s, "rng": rng}
+    opt = {"vision": vision, "trial_index": trial_index, "geometry": scorer_geometry}
+    for k, v in opt.items():
+        if k in params and v is not None:
+            kw[k] = v
+    return run_trial(participant, bench, controller, **kw)
+
+
+class _DeadSensors:
+    """The bench as seen through failed sensors: pressure and/or contact read 0 V."""
+
+    def __init__(self, bench, pressure: bool, contact: bool):
+        self._bench = bench
+        self._pressure = pressure
+        self._contact = contact
+
+    def sensor_volts(self):
+        p, c = self._bench.sensor_volts()
+        return (0.0 if self._pressure else p, 0.0 if self._contact else c)
+
+    def __getattr__(self, name):
+        return getattr(self._bench, name)
+
+
+def run_session(participant, config: Config, study_seed: int, out_path: str | Path, *,
+                trials: int | None = None, failed: frozenset = frozenset(),
+                on_trial: Callable[[str, int], None] | None = None) -> SessionSummary:
+    """Run and record the whole session of one participant; returns its summary.
+
+    ``out_path`` must not exist (the study runner removes an unfinished session first).
+    ``on_trial(participant_id, trial)`` is called after each recorded trial (progress).
+    """
+    from myotact.bench import Bench
+    from myotact.control import CalibrationError, Controller, calibrate
+    from myotact.control.calibration import envelope_means
+    from myotact.study.recording import SessionWriter
+    from myotact.study.scoring import ScoringGeometry
+    from myotact.study.trial import run_trial
+
+    wall0 = time.perf_counter()
+    sc = config.study
+    n_trials = sc.trials if trials is None else int(trials)
+    pid, cond = participant.id, participant.condition
+    pseed = int(participant.params.seed)
+    simulated_s = 0.0
+    steps = 0
+
+    # 1. don and calibrate, on the participant's synthetic sEMG
+    cal = None
+    attempts = 0
+    last_err = None
+    while cal is None and attempts < 3:
+        attempts += 1
+        rest, flex, ext = participant.calibration_windows(sc.calibration_window_s)
+        simulated_s += (rest.shape[0] + flex.shape[0] + ext.shape[0]) * 0.001 + 4.0  # + pauses
+        try:
+            cal = calibrate(rest, flex, ext, config)
+        except CalibrationError as exc:
+            last_err = exc
+    if cal is None:
+        raise CalibrationError(f"participant {pid}: calibration failed 3 times: {last_err}")
+    flex_m = envelope_means(flex, config, name="flexion")[0] + cal.offset_flexor
+    ext_m = envelope_means(ext, config, name="extension")[1] + cal.offset_extensor
+    participant.learn_calibration(cal, (flex_m, ext_m))
+    cfg = config.replace(calibration=cal.as_config_section())
+
+    bench = Bench(cfg, seed=pseed % 2**31)
+    world = bench
+    if "pressure" in failed or "contact" in failed:
+        world = _DeadSensors(bench, "pressure" in failed, "contact" in failed)
+    geometry = ScoringGeometry.from_bench(bench, cfg)
+    controller = Controller(cfg, cond)
+    model_xml = bench.model_xml() if hasattr(bench, "model_xml") else None
+
+    def trial(limit_s: float, rng, vision: bool, index: int):
+        nonlocal simulated_s, steps
+        controller.reset()
+        res = _call_run_trial(run_trial, participant, world, controller, limit_s=limit_s,
+                              rng=rng, vision=vision, trial_index=index,
+                              scorer_geometry=geometry)
+        simulated_s += float(res.steps) * 0.001
+        steps += int(res.steps)
+        return res
+
+    # 2. practice with vision: two successes
+    practice = 0
+    wins, spent = 0, 0.0
+    while wins < sc.practice_vision_successes and spent < sc.practice_vision_max_s:
+        res = trial(min(sc.limit_s, sc.practice_vision_max_s - spent),
+                    session_rng(pseed, 1, practice), True, None)
+        practice += 1
+        wins += bool(res.success)
+        spent += res.duration_s
+    # 3. five minutes without vision, ending early after two successes
+    wins, spent, k = 0, 0.0, 0
+    while wins < sc.practice_blind_successes and spent < sc.practice_blind_s - 1e-9:
+        res = trial(min(sc.limit_s, sc.practice_blind_s - spent), session_rng(pseed, 2, k),
+                    False, None)
+        k += 1
+        practice += 1
+        wins += bool(res.success)
+        spent += res.duration_s
+
+    # 4. the recorded trials
+    writer = SessionWriter(out_path, pid, cond, study_seed, cfg, model_xml=model_xml,
+                           failed_sensors=failed,
+                           extra_meta={"participant_seed": pseed})
+    writer.write_calibration(cal.as_config_section())
+    for i in range(1, n_trials + 1):
+        res = trial(sc.limit_s, session_rng(pseed, 3, i), False, i - 1)
+        t = np.asarray(res.t, dtype=float)
+        signals = {k: v for k, v in res.signals.items()
+                   if np.asarray(v).ndim >= 1 and np.asarray(v).shape[0] == t.shape[0]}
+        if "gaze" in failed:
+            signals.pop("gaze_on_target", None)
+        attrs = res.attrs() if hasattr(res, "attrs") else {
+            "score": res.score, "time_remaining": res.time_remaining,
+            "completed": bool(res.success), "duration_s": res.duration_s}
+        writer.write_trial(i, attrs, signals, t)
+        if on_trial is not None:
+            on_trial(pid, i)
+    wall = time.perf_counter() - wall0
+    writer.finish(simulated_s=simulated_s, steps=steps, wall_s=wall, practice_trials=practice,
+                  calibration_attempts=attempts)
+    return SessionSummary(pid, cond, n_trials, simulated_s, steps, wall, practice, attempts)
