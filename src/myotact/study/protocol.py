@@ -84,11 +84,13 @@ class _DeadSensors:
 
 def run_session(participant, config: Config, study_seed: int, out_path: str | Path, *,
                 trials: int | None = None, failed: frozenset = frozenset(),
-                on_trial: Callable[[str, int], None] | None = None) -> SessionSummary:
+                on_trial: Callable[[str, int], None] | None = None,
+                study_config: str | None = None) -> SessionSummary:
     """Run and record the whole session of one participant; returns its summary.
 
     ``out_path`` must not exist (the study runner removes an unfinished session first).
     ``on_trial(participant_id, trial)`` is called after each recorded trial (progress).
+    ``study_config`` (the study's config TOML) is kept in ``/meta`` to check a resume against.
     """
     from myotact.bench import Bench
     from myotact.control import CalibrationError, Controller, calibrate
@@ -164,7 +166,9 @@ def run_session(participant, config: Config, study_seed: int, out_path: str | Pa
     # 4. the recorded trials
     writer = SessionWriter(out_path, pid, cond, study_seed, cfg, model_xml=model_xml,
                            failed_sensors=failed,
-                           extra_meta={"participant_seed": pseed})
+                           extra_meta={"participant_seed": pseed,
+                                       "study_config": study_config or config.to_toml(
+                                           comments=False)})
     writer.write_calibration(cal.as_config_section())
     for i in range(1, n_trials + 1):
         res = trial(sc.limit_s, session_rng(pseed, 3, i), False, i - 1)

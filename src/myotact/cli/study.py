@@ -1,0 +1,51 @@
+"""``myotact study``: the simulated between-subjects study of the paper, its analysis and report."""
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import click
+
+
+@click.command(name="study")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path),
+              default=Path("myotact-study"), show_default=True,
+              help="Study folder (resumed if it holds an interrupted run).")
+@click.option("--participants", type=int, default=None,
+              help="Number of participants, even (default: [study] participants = 16).")
+@click.option("--trials", type=int, default=None,
+              help="Trials per participant (default: [study] trials = 20).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the whole study.")
+@click.option("--workers", type=int, default=None,
+              help="Worker processes (default: [study] workers = 0, all cores).")
+@click.option("--config", "config_path", type=click.Path(dir_okay=False, exists=True,
+                                                         path_type=Path),
+              default=None, help="TOML config file (default: the built-in defaults).")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def study(out_dir: Path, participants: int | None, trials: int | None, seed: int,
+          workers: int | None, config_path: Path | None, quiet: bool) -> None:
+    """Run the simulated study (default 16 participants × 20 trials), then stats and report."""
+    from rich.console import Console
+
+    from myotact.config import Config, ConfigError
+    from myotact.study.recording import SessionFileError
+    from myotact.study.runner import StudyError, run_study
+
+    try:
+        cfg = Config.load(config_path) if config_path else Config.default()
+    except ConfigError as exc:
+        raise click.ClickException(str(exc)) from None
+    console = Console(stderr=True)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            run = run_study(out_dir, participants=participants, trials=trials, seed=seed,
+                            workers=workers, config=cfg, progress=not quiet, console=console)
+        except (StudyError, SessionFileError, ConfigError, ValueError) as exc:
+            raise click.ClickException(str(exc)) from None
+    for w in caught:
+        console.print(f"[yellow]warning:[/yellow] {w.message}")
+    ratio = run["simulated_s"] / run["wall_s"] if run["wall_s"] > 0 else float("nan")
+    click.echo(f"{out_dir}: {run['participants']} participants × {run['trials']} trials, "
+               f"{run['simulated_s']:.0f} simulated s in {run['wall_s']:.1f} s wall "
+               f"({ratio:.1f}× real time, {run['workers']} workers)")

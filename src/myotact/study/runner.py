@@ -1,0 +1,226 @@
+"""The simulated between-subjects study: cohort, parallel sessions, tables, stats, report.
+
+    from myotact.study.runner import run_study
+    run = run_study("myotact-study", participants=16, trials=20, seed=0, workers=0)
+
+* The cohort is :func:`myotact.participants.draw_cohort` (balanced randomisation from the seed).
+* One participant per task in a process pool (``workers = 0``: all cores); each session draws
+  its randomness only from its participant's seed, so the results do not depend on the number
+  of workers or on the order in which sessions finish.
+* Resumable: a finished session (``/meta`` attr ``finished``) of the same seed and config is
+  kept; an unfinished one (the run was interrupted) is removed and run again from its start, so
+  an interrupted and resumed study gives the same files as an uninterrupted one. A session of
+  another seed or config in the folder is an error (use another ``--out``).
+* Then ``trials.csv``, ``participants.csv`` (:mod:`.metrics`), ``stats.json``
+  (:func:`myotact.stats.analyse`), ``report.html`` + ``figures/``
+  (:func:`myotact.report.build_report`) and ``run.json``.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import multiprocessing as mp
+import os
+import time
+import warnings
+from pathlib import Path
+from typing import Any, Callable
+
+from myotact import __version__
+from myotact.config import Config
+
+__all__ = ["StudyError", "run_study", "default_workers", "finish_study"]
+
+
+class StudyError(RuntimeError):
+    """The study cannot run or resume as asked; the message names the file or value."""
+
+
+def default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _check_existing(path: Path, participant, seed: int, trials: int, config_text: str) -> bool:
+    """True if ``path`` is a finished session of this study (keep it); removes an unfinished
+    one; raises StudyError for a session of another study."""
+    from myotact.study.recording import SessionFileError, SessionReader
+    try:
+        r = SessionReader(path)
+    except SessionFileError:
+        broken = path.with_name(path.name + ".broken")
+        path.replace(broken)          # unreadable (e.g. killed while created): keep it aside
+        warnings.warn(f"{path}: unreadable session moved to {broken.name}; it is run again")
+        return False
+    m = r.meta
+    for k, want in (("seed", seed), ("participant", participant.id),
+                    ("condition", participant.condition)):
+        if m.get(k) != want:
+            raise StudyError(f"{path}: recorded with {k} = {m.get(k)!r}, this study has "
+                             f"{want!r}; resume only with the same --seed and --participants, "
+                             "or choose another --out")
+    if m.get("study_config", config_text) != config_text:
+        raise StudyError(f"{path}: recorded with another configuration; choose another --out")
+    if r.finished:
+        if len(r.trials()) != trials:
+            raise StudyError(f"{path}: has {len(r.trials())} trials, this study asks for "
+                             f"{trials}; choose another --out")
+        return True
+    path.unlink()                     # interrupted: run this participant again from the start
+    return False
+
+
+def run_study(out_dir: str | Path = "myotact-study", *, participants: int | None = None,
+              trials: int | None = None, seed: int = 0, workers: int | None = None,
+              config: Config | None = None, progress: bool = True, console=None,
+              permutations: int = 10000,
+              on_session: Callable[[str], None] | None = None) -> dict:
+    """Run (or resume) the study in ``out_dir``; returns the contents of run.json."""
+    from myotact.participants import draw_cohort
+    from myotact.study.metrics import parse_failed_sensors
+
+    wall0 = time.perf_counter()
+    cfg = config if config is not None else Config.default()
+    sc = cfg.study
+    n = sc.participants if participants is None else int(participants)
+    n_trials = sc.trials if trials is None else int(trials)
+    if n < 2 or n % 2:
+        raise StudyError(f"--participants {n}: a balanced study needs an even number ≥ 2")
+    if n_trials < 1:
+        raise StudyError(f"--trials {n_trials}: expected at least 1")
+    w = workers if workers is not None else sc.workers
+    w = default_workers() if not w else int(w)
+    if w < 1:
+        raise StudyError(f"--workers {w}: expected ≥ 1 (0 = all cores)")
+    out = Path(out_dir)
+    sessions = out / "sessions"
+    sessions.mkdir(parents=True, exist_ok=True)
+    failed = parse_failed_sensors(sc.failed_sensors)
+    run_cfg = cfg.replace(study={"participants": n, "trials": n_trials})
+    config_text = run_cfg.to_toml(comments=False)
+
+    cohort = draw_cohort(n, seed, run_cfg)
+    for p in sessions.glob("*.part"):
+        p.unlink()
+    todo = []
+    for part in cohort:
+        path = sessions / f"{part.id}.h5"
+        if path.exists() and _check_existing(path, part, seed, n_trials, config_text):
+            continue
+        todo.append(part)
+    done_before = n - len(todo)
+
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                               TimeElapsedColumn, TimeRemainingColumn)
+    columns = (TextColumn("{task.description:<13}"), BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn())
+    with Progress(*columns, console=console, disable=not progress, transient=False) as bar:
+        t_part = bar.add_task("participants", total=n, completed=done_before)
+        t_trial = bar.add_task("trials", total=n * n_trials, completed=done_before * n_trials)
+        if todo:
+            _run_sessions(todo, run_cfg, seed, sessions, n_trials, failed, min(w, len(todo)),
+                          lambda: bar.advance(t_trial),
+                          lambda pid: (bar.advance(t_part), on_session and on_session(pid)))
+    return finish_study(out, seed=seed, workers=w, wall_s=time.perf_counter() - wall0,
+                        config=cfg, permutations=permutations, console=console)
+
+
+def _run_sessions(todo, cfg, seed, sessions: Path, n_trials: int, failed, workers: int,
+                  on_trial: Callable[[], None], on_done: Callable[[str], Any]) -> None:
+    config_text = cfg.to_toml(comments=False)
+    if workers == 1:
+        from myotact.study.protocol import run_session
+        for part in todo:
+            run_session(part, cfg, seed, sessions / f"{part.id}.h5", trials=n_trials,
+                        failed=failed.get(part.id, frozenset()),
+                        on_trial=lambda pid, i: on_trial(), study_config=config_text)
+            on_done(part.id)
+        return
+    ctx = mp.get_context("spawn")
+    with ctx.Manager() as manager:
+        queue = manager.Queue()
+        pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        try:
+            futs = {pool.submit(_session_task, part.params, cfg, seed,
+                                str(sessions / f"{part.id}.h5"), n_trials,
+                                failed.get(part.id, frozenset()), queue, config_text): part.id
+                    for part in todo}
+            pending = set(futs)
+            while pending:
+                finished, pending = cf.wait(pending, timeout=0.2,
+                                            return_when=cf.FIRST_COMPLETED)
+                while not queue.empty():
+                    queue.get_nowait()
+                    on_trial()
+                for f in finished:
+                    f.result()            # re-raise a worker's error here
+                    on_done(futs[f])
+            while not queue.empty():
+                queue.get_nowait()
+                on_trial()
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+
+
+def _session_task(params, config, seed, path, trials, failed, queue, config_text) -> dict:
+    """Worker: one participant's whole session (module level, so it pickles)."""
+    from myotact.participants import Participant
+    from myotact.study.protocol import run_session
+
+    participant = Participant(params)
+    s = run_session(participant, config, seed, path, trials=trials, failed=failed,
+                    on_trial=lambda pid, i: queue.put((pid, i)), study_config=config_text)
+    return {"participant": s.participant, "simulated_s": s.simulated_s, "steps": s.steps}
+
+
+def finish_study(out_dir: str | Path, *, seed: int, workers: int, wall_s: float,
+                 config: Config | None = None, permutations: int = 10000,
+                 console=None) -> dict:
+    """Tables, stats.json, report and run.json of a study folder whose sessions are done."""
+    from myotact.study.metrics import study_tables, write_tables
+    from myotact.study.recording import SessionReader
+
+    out = Path(out_dir)
+    paths = sorted((out / "sessions").glob("*.h5"))
+    if not paths:
+        raise StudyError(f"{out / 'sessions'}: no session files")
+    readers = [SessionReader(p) for p in paths]
+    unfinished = [str(r.path) for r in readers if not r.finished]
+    if unfinished:
+        raise StudyError(f"unfinished session(s): {', '.join(unfinished)}; run the study again "
+                         "to complete them")
+    trials_df, parts_df = study_tables(paths)
+    write_tables(out, trials_df, parts_df)
+    notes = []
+    try:
+        from myotact.stats import analyse
+    except ImportError:
+        analyse = None
+        notes.append("stats.json skipped: myotact.stats.analyse is not available in this build")
+    if analyse is not None:
+        res = analyse(parts_df, permutations=permutations, seed=seed)
+        tmp = out / "stats.json.part"
+        tmp.write_text(json.dumps(res.to_dict(), indent=2, allow_nan=False) + "\n")
+        tmp.replace(out / "stats.json")
+    try:
+        from myotact.report import build_report
+    except ImportError:
+        build_report = None
+        notes.append("report.html skipped: myotact.report.build_report is not available in "
+                      "this build")
+    if build_report is not None:
+        build_report(out)
+    for note in notes:
+        warnings.warn(note)
+    run = {"software_version": __version__, "seed": int(seed),
+           "participants": int(parts_df.shape[0]),
+           "trials": int(trials_df.shape[0] // max(1, parts_df.shape[0])),
+           "workers": int(workers), "wall_s": float(wall_s),
+           "simulated_s": float(sum(float(r.meta.get("simulated_s", 0.0)) for r in readers)),
+           "steps": int(sum(int(r.meta.get("steps", 0)) for r in readers))}
+    (out / "run.json").write_text(json.dumps(run, indent=2) + "\n")
+    return run
