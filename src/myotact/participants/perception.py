@@ -1,0 +1,209 @@
+"""What a simulated participant perceives: the tactor on the upper arm, and incidental cues.
+
+Everything here works on what a person could sense — the tactor command of the controller (the
+current that drives the C2 on the skin), the sound and stall of the hand's motor, the resistance
+felt at the wrist, and the proprioception of the own arm. No physics state is read.
+
+Tactor (tactile condition), per the reference table (docs/participants.md):
+
+* detection: the level ``20·log10(amp·env / 0.5 A)`` against a per-participant threshold
+  (dB re 0.5 A); non-perceivers have a threshold above the maximum drive;
+* side: pulsing (palmar) vs constant (dorsal), decided after an integration window; p(correct)
+  rises with sensation level and with learning over trials, toward chance for short/weak cues;
+* location: the perceived intensity (Weber noise, JND in dB) inverted through eq. 3,
+  ``X̂ = 1 − (Î / A)²``;
+* grasp: the carrier sweep 250 → 150 Hz is noticed once the relative frequency change exceeds a
+  per-grasp draw of the frequency Weber fraction (may never happen);
+* every percept becomes available after the participant's reaction delay.
+
+Incidental cues (both conditions): motor stall / sound when closing on something (p≈0.95,
+150–300 ms delay), wrist resistance when pushing (thresholded force with noise, brushes often
+missed), no location.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from collections import deque
+
+import numpy as np
+from scipy.special import ndtri
+
+__all__ = ["PerceptionParams", "TactorPercept", "TactorPerception", "CuePerception",
+           "learning_factor"]
+
+_A_REF = 0.5   # A: the 0 dB reference drive (the paper's peak current)
+
+
+@dataclass(frozen=True)
+class PerceptionParams:
+    threshold_db: float = -30.0          # detection threshold, dB re 0.5 A
+    perceives_tactor: bool = True
+    jnd_intensity_db: float = 3.0        # intensity JND on the upper arm
+    weber_frequency: float = 0.30        # frequency Weber fraction on the arm
+    side_window_s: float = 0.35          # integration before deciding palmar/dorsal
+    p_side_max: float = 0.95             # asymptotic p(correct), strong and long cue, trained
+    reaction_s: float = 0.40             # simple RT at the upper arm under a concurrent task
+    learn_r0: float = 0.55               # learning curve r(trial) = r∞ − (r∞ − r0)·e^(−trial/τ)
+    learn_rinf: float = 0.92
+    learn_tau_trials: float = 15.0
+    # incidental cues
+    p_stall_detect: float = 0.95
+    stall_delay_s: float = 0.22
+    wrist_force_threshold_n: float = 1.5  # pushing felt at the wrist above this (noisy)
+    wrist_force_noise_n: float = 0.6
+    wrist_delay_s: float = 0.18
+
+
+def learning_factor(params: PerceptionParams, trial: int) -> float:
+    """r(trial) of Stepp et al. 2012: how well the cue is used after ``trial`` trials (0..1)."""
+    return params.learn_rinf - (params.learn_rinf - params.learn_r0) * math.exp(
+        -trial / params.learn_tau_trials)
+
+
+@dataclass(slots=True)
+class TactorPercept:
+    """The participant's current reading of the tactor (available after the reaction delay)."""
+
+    t: float = 0.0
+    felt: bool = False             # a vibration is felt now
+    onset_t: float = -1.0          # when the current vibration started (percept time)
+    side: int = 0                  # 0 unknown, 1 palmar, 2 dorsal (decided after the window)
+    x_hat: float = float("nan")   # estimated contact location, 0 proximal .. 1 distal
+    grasp: bool = False            # the frequency drop (grasp established) has been noticed
+    offset_t: float = -1.0         # when the last vibration stopped (percept time)
+
+
+class TactorPerception:
+    """Perception of the tactor command, updated every policy period (e.g. 10 ms)."""
+
+    def __init__(self, params: PerceptionParams, rng: np.random.Generator, trial: int = 0,
+                 carrier_hz: float = 250.0):
+        self.p = params
+        self._rng = rng
+        self.carrier_hz = carrier_hz
+        self.set_trial(trial)
+        self._delay = deque()
+        self.percept = TactorPercept()
+        self._raw_on = False
+        self._raw_onset = 0.0
+        self._mod_max = 0.0
+        self._mod_min = 1.0
+        self._amp_peak = 0.0
+        self._side_decided = False
+        self._sweep_need = 1.0
+
+    def set_trial(self, trial: int) -> None:
+        self.trial = trial
+        self.r = learning_factor(self.p, trial)
+
+    def _p_side(self, sl_db: float, dur_s: float) -> float:
+        # toward chance for short or weak cues; p_side_max·r for ≥ 10 dB SL and ≥ window
+        strength = min(1.0, max(0.0, sl_db / 10.0)) * min(1.0, dur_s / 0.3)
+        pmax = 0.5 + (self.p.p_side_max - 0.5) * min(1.0, self.r / self.p.learn_rinf)
+        return 0.5 + (pmax - 0.5) * strength
+
+    def update(self, t: float, amp: float, hz: float, env_min: float, env_max: float
+               ) -> TactorPercept:
+        """Feed the command seen over the last period: amplitude (A), carrier (Hz) and the
+        min/max of the envelope over the period. Returns the (delayed) percept."""
+        p = self.p
+        level = amp * env_max
+        felt = (p.perceives_tactor and level > 0.0
+                and 20.0 * math.log10(level / _A_REF) > p.threshold_db)
+        ev = None
+        if felt and not self._raw_on:
+            self._raw_on = True
+            self._raw_onset = t
+            self._mod_max, self._mod_min = env_max, env_min
+            self._amp_peak = amp
+            self._side_decided = False
+            # per-vibration draw of the frequency change needed to notice the sweep
+            self._sweep_need = p.weber_frequency * math.exp(self._rng.normal(0.0, 0.25)) / max(
+                self.r, 0.3)
+            ev = ("on", t, 0.0)
+        elif felt:
+            self._mod_max = max(self._mod_max, env_max)
+            self._mod_min = min(self._mod_min, env_min)
+            self._amp_peak = 0.9 * self._amp_peak + 0.1 * amp
+        elif self._raw_on:
+            self._raw_on = False
+            ev = ("off", t, 0.0)
+        if ev is not None:
+            self._delay.append((t + p.reaction_s, ev))
+        if self._raw_on and not self._side_decided and t - self._raw_onset >= p.side_window_s:
+            self._side_decided = True
+            pulsing = (self._mod_max - self._mod_min) > 0.5
+            sl = 20.0 * math.log10(max(self._amp_peak, 1e-9) / _A_REF) - p.threshold_db
+            pc = self._p_side(sl, t - self._raw_onset)
+            # decision variable: true modulation ±1 plus Gaussian noise giving p(correct) = pc
+            sigma = 1.0 / max(ndtri(min(pc, 0.999)), 1e-3)
+            d = (1.0 if pulsing else -1.0) + self._rng.normal(0.0, sigma)
+            side = 1 if d > 0 else 2
+            w = p.jnd_intensity_db / 20.0 * math.log(10.0)
+            i_hat = self._amp_peak * math.exp(self._rng.normal(0.0, w))
+            x_hat = min(1.0, max(0.0, 1.0 - (i_hat / _A_REF) ** 2))
+            self._delay.append((t + p.reaction_s, ("side", side, x_hat)))
+        if self._raw_on and hz > 0 and (self.carrier_hz - hz) / self.carrier_hz > self._sweep_need:
+            self._sweep_need = float("inf")
+            self._delay.append((t + p.reaction_s, ("grasp", 0, 0.0)))
+        # deliver due events
+        pc = self.percept
+        pc.t = t
+        while self._delay and self._delay[0][0] <= t:
+            _, (kind, a, b) = self._delay.popleft()
+            if kind == "on":
+                pc.felt, pc.onset_t, pc.side, pc.x_hat, pc.grasp = True, t, 0, float("nan"), False
+            elif kind == "off":
+                pc.felt, pc.offset_t, pc.grasp, pc.side = False, t, False, 0
+            elif kind == "side" and pc.felt:
+                pc.side, pc.x_hat = a, b
+            elif kind == "grasp" and pc.felt:
+                pc.grasp = True
+        return pc
+
+
+class CuePerception:
+    """Incidental cues of the hand: motor stall/sound and wrist resistance (both conditions)."""
+
+    def __init__(self, params: PerceptionParams, rng: np.random.Generator):
+        self.p = params
+        self._rng = rng
+        self._delay = deque()
+        self.stall = False          # hand perceived as stalled (closed on something or fully)
+        self.push = False           # pushing against something felt at the wrist
+        self.push_dir = np.zeros(3)  # felt direction of the resistance (coarse)
+        self._stall_raw = False
+        self._push_raw = False
+        self._stall_missed = False
+        self._push_thr = params.wrist_force_threshold_n
+
+    def update(self, t: float, stalled: bool, wrist_force_n: np.ndarray) -> None:
+        p = self.p
+        if stalled and not self._stall_raw:
+            self._stall_raw = True
+            if self._rng.random() < p.p_stall_detect:
+                self._delay.append((t + p.stall_delay_s * (0.7 + 0.6 * self._rng.random()),
+                                    ("stall", True)))
+        elif not stalled and self._stall_raw:
+            self._stall_raw = False
+            self._delay.append((t + p.stall_delay_s, ("stall", False)))
+        f = float(np.linalg.norm(wrist_force_n))
+        if not self._push_raw and f > self._push_thr:
+            self._push_raw = True
+            direction = wrist_force_n / max(f, 1e-9)
+            self._delay.append((t + p.wrist_delay_s, ("push", direction)))
+        elif self._push_raw and f < 0.5 * self._push_thr:
+            self._push_raw = False
+            self._push_thr = max(0.3, p.wrist_force_threshold_n
+                                 + self._rng.normal(0.0, p.wrist_force_noise_n))
+            self._delay.append((t + p.wrist_delay_s, ("push", None)))
+        while self._delay and self._delay[0][0] <= t:
+            _, (kind, val) = self._delay.popleft()
+            if kind == "stall":
+                self.stall = val
+            elif val is None:
+                self.push = False
+            else:
+                self.push = True
+                self.push_dir = val
