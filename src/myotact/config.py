@@ -156,9 +156,107 @@ class BenchConfig:
 
 @dataclass(frozen=True)
 class ParticipantsConfig:
-    """Keys of the simulated participants and their population model (myotact.participants)."""
+    """Keys of the simulated participants and their population model (myotact.participants).
+
+    Sources of every default: docs/participants.md and shared/reference/participant-model.md.
+    """
 
     # --- participants keys ---
+    # sEMG (myotact.participants.emg)
+    mvc_median_v: float = key(0.5, "V", "median raw sEMG RMS at MVC, amplifier output "
+                              "(0.5 mV × 1000 gain)", lo=0.0, lo_open=True, hi=10.0)
+    mvc_sigma_log: float = key(0.5, "1", "between-subject σ of log MVC amplitude (lognormal)",
+                               lo=0.0, hi=3.0)
+    crosstalk_lo: float = key(0.10, "1", "crosstalk: antagonist electrode reads this fraction "
+                              "of the agonist source (uniform lo..hi)", lo=0.0, hi=1.0)
+    crosstalk_hi: float = key(0.30, "1", "crosstalk, upper end of the uniform draw", lo=0.0, hi=1.0)
+    coactivation: float = key(0.03, "1", "antagonist activation during an agonist MVC",
+                              lo=0.0, hi=0.5)
+    baseline_rms_v: float = key(0.003, "V", "baseline noise RMS at the amplifier output "
+                                "(3 µV × 1000)", lo=0.0, hi=1.0)
+    tau_on_s: float = key(0.020, "s", "activation time constant, onset", lo=0.001, hi=1.0)
+    tau_off_s: float = key(0.060, "s", "activation time constant, offset (slower)",
+                           lo=0.001, hi=1.0)
+    gain_walk_per_sqrt_h: float = key(0.12, "1/sqrt(h)", "electrode gain random walk, σ of log "
+                                      "gain per √h", lo=0.0, hi=5.0)
+    offset_walk_per_sqrt_10min: float = key(0.02, "1/sqrt(10 min)", "drift noise floor random "
+                                            "walk, fraction of MVC RMS per √(10 min)",
+                                            lo=0.0, hi=1.0)
+    offset_bias_per_10min: float = key(0.015, "1/(10 min)", "mean growth of the drift floor, "
+                                       "fraction of MVC RMS per 10 min", lo=0.0, hi=1.0)
+    drift_sigma_log: float = key(0.8, "1", "between-subject σ of log drift rate", lo=0.0, hi=3.0)
+    # vibrotactile perception (myotact.participants.perception)
+    threshold_db_mean: float = key(-30.0, "dB", "detection threshold, dB re 0.5 A",
+                                   lo=-80.0, hi=20.0)
+    threshold_db_sd: float = key(5.0, "dB", "between-subject SD of the threshold", lo=0.0, hi=30.0)
+    p_non_perceiver: float = key(0.10, "1", "probability a participant cannot feel the tactor",
+                                 lo=0.0, hi=1.0)
+    exclude_non_perceivers: bool = key(True, "-", "draw_cohort replaces non-perceivers of the "
+                                       "tactile group (the paper excluded its one)")
+    jnd_db_lo: float = key(2.5, "dB", "intensity JND on the upper arm (uniform lo..hi)",
+                           lo=0.1, hi=20.0)
+    jnd_db_hi: float = key(3.5, "dB", "intensity JND, upper end", lo=0.1, hi=20.0)
+    weber_freq_lo: float = key(0.25, "1", "frequency Weber fraction on the arm (uniform lo..hi)",
+                               lo=0.01, hi=2.0)
+    weber_freq_hi: float = key(0.35, "1", "frequency Weber fraction, upper end", lo=0.01, hi=2.0)
+    reaction_s_mean: float = key(0.40, "s", "reaction time to a cue on the upper arm under a "
+                                 "concurrent task", lo=0.05, hi=3.0)
+    reaction_s_sd: float = key(0.05, "s", "between-subject SD of the reaction time",
+                               lo=0.0, hi=1.0)
+    learn_r0_lo: float = key(0.50, "1", "learning curve start r0 (uniform lo..hi)", lo=0.0, hi=1.0)
+    learn_r0_hi: float = key(0.60, "1", "learning curve start, upper end", lo=0.0, hi=1.0)
+    learn_rinf: float = key(0.90, "1", "learning curve asymptote r∞", lo=0.0, hi=1.0)
+    learn_tau_lo: float = key(10.0, "trials", "learning time constant τ (uniform lo..hi)",
+                              lo=0.1, hi=1000.0)
+    learn_tau_hi: float = key(30.0, "trials", "learning time constant, upper end",
+                              lo=0.1, hi=1000.0)
+    p_stall_detect: float = key(0.95, "1", "probability the motor stall/sound is noticed when "
+                                "closing on something", lo=0.0, hi=1.0)
+    stall_delay_s: float = key(0.22, "s", "mean delay of noticing the stall (150–300 ms)",
+                               lo=0.0, hi=2.0)
+    wrist_force_n: float = key(1.5, "N", "mean force felt at the wrist as 'pushing on something'",
+                               lo=0.0, lo_open=True, hi=100.0)
+    wrist_force_sd_n: float = key(0.5, "N", "between-subject and trial-to-trial SD of that "
+                                  "threshold", lo=0.0, hi=100.0)
+    # reaching without vision (myotact.participants.policy)
+    reach_bias_mean_m: float = key(-0.02, "m", "constant error along the reach (undershoot)",
+                                   lo=-0.2, hi=0.2)
+    reach_bias_sd_m: float = key(0.015, "m", "between-subject SD of the constant error",
+                                 lo=0.0, hi=0.2)
+    reach_sd_along_frac: float = key(0.07, "1", "variable error along the reach, fraction of "
+                                     "the reach distance", lo=0.0, hi=1.0)
+    reach_sd_lateral_deg: float = key(2.5, "deg", "variable sideways error of the reach "
+                                      "direction", lo=0.0, hi=45.0)
+    reach_sd_yaw_deg: float = key(8.0, "deg", "variable error of the wrist orientation",
+                                  lo=0.0, hi=90.0)
+    place_sd_m: float = key(0.012, "m", "variable error of the remembered end-bin position",
+                            lo=0.0, hi=0.2)
+    skill_sigma_log: float = key(0.3, "1", "between-subject σ of log skill (speeds, "
+                                 "search step)", lo=0.0, hi=3.0)
+    reach_speed_m_s: float = key(0.25, "m/s", "mean speed of the memory-guided reach",
+                                 lo=0.01, hi=5.0)
+    approach_speed_m_s: float = key(0.05, "m/s", "speed of the final approach by touch",
+                                    lo=0.001, hi=1.0)
+    transport_speed_m_s: float = key(0.12, "m/s", "speed of lifting and transport without vision",
+                                     lo=0.001, hi=5.0)
+    close_s_mean: float = key(0.6, "1", "normalised closing command S_f the participant aims for",
+                              lo=0.0, hi=1.0)
+    close_s_sd: float = key(0.15, "1", "between-subject SD of that aim", lo=0.0, hi=1.0)
+    close_hold_s: float = key(0.15, "s", "keeps squeezing this long after perceiving the stall",
+                              lo=0.0, hi=5.0)
+    command_cv: float = key(0.15, "1", "signal-dependent noise of the intended activation "
+                            "(coefficient of variation)", lo=0.0, hi=2.0)
+    # gaze
+    look_away_a: float = key(1.5, "1", "per-participant look-away proportion ~ Beta(a, b)",
+                             lo=0.01, hi=100.0)
+    look_away_b: float = key(6.5, "1", "Beta b of the look-away proportion", lo=0.01, hi=100.0)
+    glance_mean_s: float = key(0.6, "s", "mean duration of a glance away (0.3–1 s)",
+                               lo=0.01, hi=10.0)
+    # pacing
+    policy_period_s: float = key(0.01, "s", "decision period of the policy (sEMG synthesised "
+                                 "in blocks of this length)", lo=0.001, hi=0.1)
+    rezero_travel_s: float = key(2.5, "s", "time to reach the re-zero position and return",
+                                 lo=0.0, hi=60.0)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,480 @@
+"""The no-vision reach-to-pick-and-place behaviour: a state machine driven by percepts.
+
+The policy runs at a human rate (every ``period_s``, default 10 ms). Its inputs are only what the
+person senses: :class:`Proprioception` of the own arm and hand (wrist pose, force felt at the
+wrist, motor sound = finger speed, stall), the :class:`~myotact.participants.perception.TactorPercept`
+(tactile condition) and the incidental cues, and the trial-end signal (the experimenter ends a
+successful trial). What the participant *knows* before the trial — where the start and end bins
+are and where the wrist should be for a good grasp, learned in practice with vision — is a
+:class:`TaskKnowledge`; it is remembered with error (memory-guided reach, no vision).
+
+Its outputs per period are an :class:`Action`: wrist target (the arm), intended flexor and
+extensor activation (which the sEMG model turns into signals), gaze on the wall target, and a
+re-zero request.
+
+States: START → REACH → APPROACH → (CLOSE ↔ EXPLORE) → LIFT → TRANSPORT → LOWER → OPEN →
+RETRACT → WAIT (→ RETRY) ; REZERO can interrupt when drift makes the hand misbehave.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+
+from myotact.participants.perception import CuePerception, TactorPercept
+
+__all__ = ["TaskKnowledge", "Proprioception", "Action", "PolicyParams", "Policy", "Phase"]
+
+
+@dataclass(frozen=True)
+class TaskKnowledge:
+    """What the participant learned in practice (with vision), before the trial starts.
+
+    All in the bench's world frame (m). ``approach_dir``: horizontal unit vector along which the
+    wrist moves into the grasp; ``finger_dir``: horizontal unit vector from the thumb toward the
+    fingers (the side a dorsal contact comes from); ``grasp_pos``: wrist position with the object
+    well between thumb and fingers; ``place_pos``: wrist position with the held object in the end
+    bin; ``open_aperture_m`` / ``object_diameter_m``: how far the hand closes before it stops on
+    the object; ``closing_speed_m_s``: finger speed at full command.
+    """
+
+    home_pos: np.ndarray
+    home_quat: np.ndarray
+    grasp_pos: np.ndarray
+    grasp_quat: np.ndarray
+    place_pos: np.ndarray
+    rezero_pos: np.ndarray
+    approach_dir: np.ndarray
+    finger_dir: np.ndarray
+    finger_length_m: float = 0.08
+    open_aperture_m: float = 0.10
+    object_diameter_m: float = 0.02
+    closing_speed_m_s: float = 0.3
+    lift_m: float = 0.10
+
+
+@dataclass(slots=True)
+class Proprioception:
+    """What a person senses of their own arm and hand in one period."""
+
+    t: float
+    wrist_pos: np.ndarray
+    wrist_force_n: np.ndarray      # resistance felt at the wrist (weld force), N
+    finger_speed_m_s: float        # motor sound: the fingers' speed (signed, + closing)
+    stalled: bool                  # motor driven but fingers not moving
+
+
+@dataclass(slots=True)
+class Action:
+    wrist_pos: np.ndarray
+    wrist_quat: np.ndarray
+    flexor: float = 0.0
+    extensor: float = 0.0
+    gaze_on_target: bool = True
+    rezero: bool = False           # request a re-zero now (the hand is at the re-zero position)
+
+
+class Phase(IntEnum):
+    START = 0
+    REACH = 1
+    APPROACH = 2
+    CLOSE = 3
+    BACKOFF = 4
+    LIFT = 5
+    TRANSPORT = 6
+    LOWER = 7
+    OPEN = 8
+    RETRACT = 9
+    WAIT = 10
+    REZERO = 11
+    DONE = 12
+
+
+@dataclass(frozen=True)
+class PolicyParams:
+    """Per-participant behaviour parameters (drawn by the population model)."""
+
+    period_s: float = 0.01
+    start_delay_s: float = 0.5
+    reach_speed_m_s: float = 0.25        # mean speed of a memory-guided reach
+    approach_speed_m_s: float = 0.05     # slow final approach by touch
+    transport_speed_m_s: float = 0.12    # slower without vision (Rand et al. 2007)
+    back_off_m: float = 0.05             # pre-grasp distance before the approach
+    overshoot_m: float = 0.015           # approach goes this far past the believed grasp point
+    # reach error (memory-guided, no vision)
+    bias_along_m: float = -0.02          # constant error along the reach (undershoot)
+    bias_lateral_m: float = 0.0
+    sd_along_frac: float = 0.07          # along-reach SD, fraction of reach distance
+    sd_lateral_deg: float = 2.5          # sideways SD, degrees of reach direction
+    sd_height_m: float = 0.008
+    sd_yaw_deg: float = 8.0              # wrist orientation error
+    place_sd_m: float = 0.012            # remembered end-bin position
+    # motor intent (as normalised command S the person aims for)
+    close_s: float = 0.6
+    open_s: float = 0.7
+    close_hold_s: float = 0.15           # keeps squeezing this long after perceiving the stall
+    open_time_s: float = 0.9
+    command_cv: float = 0.15             # signal-dependent noise of the intended activation
+    # exploration strategy
+    search_step_m: float = 0.015         # lateral step of the search pattern
+    search_max: int = 30
+    x_ok: float = 0.6                    # palmar contact closer than this → close
+    grasp_confidence: float = 0.75       # standard: closing-travel fraction read as "holding"
+    travel_noise: float = 0.2            # noise of the travel estimated from the motor sound
+    wait_s: float = 2.0                  # after release, wait for the experimenter
+    # gaze
+    look_away_rate_hz: float = 0.3
+    glance_mean_s: float = 0.6
+    look_away_boost: float = 2.0         # glance rate × this for 2 s after a failed attempt
+    # drift
+    rezero_travel_s: float = 2.5         # reaching the re-zero position and back costs time
+    misbehave_s: float = 0.6             # hand moving without intent this long → re-zero
+    tactile: bool = False
+
+
+def _min_jerk(s: float) -> float:
+    s = min(1.0, max(0.0, s))
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+def _quat_yaw(q: np.ndarray, yaw_rad: float) -> np.ndarray:
+    """Rotate quaternion q (w, x, y, z) by yaw about world z."""
+    c, s = math.cos(yaw_rad / 2), math.sin(yaw_rad / 2)
+    w, x, y, z = q
+    # r = (c, 0, 0, s); r ⊗ q
+    return np.array([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w])
+
+
+class Policy:
+    """One participant's behaviour in one trial (create per trial)."""
+
+    def __init__(self, params: PolicyParams, know: TaskKnowledge, rng: np.random.Generator,
+                 intent_for_s, cues: CuePerception):
+        self.p = params
+        self.k = know
+        self.rng = rng
+        self.intent_for_s = intent_for_s   # callable: (S_flexor_target, S_extensor_target) → (a_f, a_x)
+        self.cues = cues
+        self.phase = Phase.START
+        self.t_phase = 0.0
+        self.n_attempts = 0
+        self.n_search = 0
+        self.rezeros = 0
+        self.glance_until = -1.0
+        self.boost_until = -1.0
+        self._seg = None
+        self._target = np.array(know.home_pos, float)
+        self._quat = np.array(know.home_quat, float)
+        self._grasp_quat = np.array(know.grasp_quat, float)
+        self._travel = 0.0
+        self._misbehave = 0.0
+        self._held = False
+        self._load_ref = None
+        self._after_rezero = Phase.START
+        self._last_t = 0.0
+        self._new_belief(first=True)
+
+    # -- beliefs ----------------------------------------------------------------------------
+    def _new_belief(self, first: bool = False) -> None:
+        """Draw where the object is believed to be (memory-guided reach with error)."""
+        p, k = self.p, self.k
+        a = np.asarray(k.approach_dir, float)
+        n = np.array([-a[1], a[0], 0.0])
+        reach = np.asarray(k.grasp_pos) - np.asarray(k.home_pos)
+        dist = float(np.linalg.norm(reach[:2]))
+        along = p.bias_along_m + self.rng.normal(0.0, p.sd_along_frac * dist)
+        side = p.bias_lateral_m + dist * math.tan(math.radians(self.rng.normal(0.0, p.sd_lateral_deg)))
+        up = self.rng.normal(0.0, p.sd_height_m)
+        u = reach[:2] / max(dist, 1e-9)
+        u3 = np.array([u[0], u[1], 0.0])
+        v3 = np.array([-u[1], u[0], 0.0])
+        self.belief = np.asarray(k.grasp_pos, float) + along * u3 + side * v3 + up * np.array([0, 0, 1.0])
+        self._yaw = math.radians(self.rng.normal(0.0, p.sd_yaw_deg))
+        self._grasp_quat = _quat_yaw(np.asarray(k.grasp_quat, float), self._yaw)
+        self._a = a
+        self._n = n
+        self.search_offsets = self._search_pattern()
+        self.n_search = 0
+        self.place_belief = (np.asarray(k.place_pos, float)
+                             + (self.belief - np.asarray(k.grasp_pos)) * 0.5
+                             + self.rng.normal(0.0, p.place_sd_m, 3) * np.array([1, 1, 0.3]))
+
+    def _search_pattern(self) -> list:
+        """Lateral and along-approach offsets tried in turn when nothing is found."""
+        st = self.p.search_step_m
+        pat = []
+        for ring in range(1, 8):
+            for sgn in (1, -1):
+                pat.append((sgn * ring * st, 0.0))
+            pat.append((0.0, ring * st * 0.8))
+        return pat
+
+    # -- motion -----------------------------------------------------------------------------
+    def _move(self, t: float, goal: np.ndarray, speed: float, quat=None) -> None:
+        start = self._target.copy()
+        d = float(np.linalg.norm(goal - start))
+        dur = max(0.15, 1.875 * d / max(speed, 1e-3))   # min-jerk peak speed 1.875 × mean
+        self._seg = (start, np.asarray(goal, float), t, dur)
+        if quat is not None:
+            self._quat = np.asarray(quat, float)
+
+    def _seg_update(self, t: float) -> bool:
+        """Advance the current segment; True when it has finished."""
+        if self._seg is None:
+            return True
+        p0, p1, t0, dur = self._seg
+        s = (t - t0) / dur
+        self._target = p0 + (p1 - p0) * _min_jerk(s)
+        if s >= 1.0:
+            self._seg = None
+            return True
+        return False
+
+    def _enter(self, phase: Phase, t: float) -> None:
+        self.phase = phase
+        self.t_phase = t
+
+    def _approach_goal(self) -> np.ndarray:
+        off_n, off_a = self.search_offsets[self.n_search % len(self.search_offsets)] \
+            if self.n_search > 0 else (0.0, 0.0)
+        return self.belief + off_n * self._n + off_a * self._a
+
+    def _start_attempt(self, t: float) -> None:
+        """Reach to the pre-grasp point of the current search position."""
+        g = self._approach_goal()
+        pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, 0.01])
+        self._move(t, pre, self.p.reach_speed_m_s if self.n_search == 0 else
+                   self.p.approach_speed_m_s * 2.0, self._grasp_quat)
+        self._enter(Phase.REACH, t)
+
+    def _failed(self, t: float) -> None:
+        """An attempt found nothing or lost the object: next search position."""
+        self.n_attempts += 1
+        self.boost_until = t + 2.0
+        self.n_search += 1
+        if self.n_search > self.p.search_max:
+            self._new_belief()
+        back = self._target - self.p.back_off_m * self._a + np.array([0.0, 0.0, 0.01])
+        self._move(t, back, self.p.approach_speed_m_s * 2.0)
+        self._enter(Phase.BACKOFF, t)
+
+    # -- gaze ------------------------------------------------------------------------------
+    def _gaze(self, t: float, dt: float) -> bool:
+        if t < self.glance_until:
+            return False
+        rate = self.p.look_away_rate_hz * (self.p.look_away_boost if t < self.boost_until else 1.0)
+        if self.rng.random() < rate * dt:
+            self.glance_until = t + self.rng.gamma(4.0, self.p.glance_mean_s / 4.0)
+            return False
+        return True
+
+    # -- one period ------------------------------------------------------------------------
+    def step(self, pr: Proprioception, tp: TactorPercept | None, trial_over: bool) -> Action:
+        t = pr.t
+        dt = t - self._last_t if t > self._last_t else self.p.period_s
+        self._last_t = t
+        p, k = self.p, self.k
+        self.cues.update(t, pr.stalled, pr.wrist_force_n)
+        done = self._seg_update(t)
+        s_f = s_x = 0.0
+        felt = tp is not None and tp.felt
+        # motor sound: travel of the fingers (estimate of how far the hand closed)
+        if pr.finger_speed_m_s > 0:
+            self._travel += pr.finger_speed_m_s * dt
+        ph = self.phase
+        if trial_over:
+            self._enter(Phase.DONE, t)
+            ph = Phase.DONE
+
+        # drift: hand moves although nothing is intended → re-zero
+        idle = ph in (Phase.REACH, Phase.APPROACH, Phase.BACKOFF, Phase.LIFT, Phase.TRANSPORT,
+                      Phase.LOWER, Phase.WAIT)
+        if idle and abs(pr.finger_speed_m_s) > 0.01:
+            self._misbehave += dt
+        else:
+            self._misbehave = max(0.0, self._misbehave - 0.5 * dt)
+        if self._misbehave > p.misbehave_s and ph not in (Phase.REZERO, Phase.DONE) and not self._held:
+            self._misbehave = 0.0
+            self._after_rezero = ph
+            self._move(t, np.asarray(k.rezero_pos, float), p.reach_speed_m_s)
+            self._enter(Phase.REZERO, t)
+            ph = Phase.REZERO
+
+        rezero = False
+        if ph == Phase.START:
+            if t >= p.start_delay_s:
+                self._start_attempt(t)
+        elif ph == Phase.REACH:
+            if done:
+                goal = self._approach_goal() + p.overshoot_m * self._a
+                self._move(t, goal, p.approach_speed_m_s)
+                self._enter(Phase.APPROACH, t)
+        elif ph == Phase.APPROACH:
+            if p.tactile and felt and tp.side == 1 and tp.x_hat <= p.x_ok:
+                self._stop_here(pr)
+                self._begin_close(t)
+            elif p.tactile and felt and tp.side == 1:
+                # contact at the fingertips: the object is further in; go deeper, then close
+                deeper = pr.wrist_pos + (tp.x_hat - 0.4) * k.finger_length_m * self._a
+                self._target = pr.wrist_pos.copy()
+                self._move(t, deeper, p.approach_speed_m_s)
+                self._enter(Phase.CLOSE, t)   # close once there (handled in CLOSE)
+                self._close_started = False
+            elif p.tactile and felt and tp.side == 2:
+                # back of the fingers on the object: it is beyond the fingers
+                self.search_offsets.insert(self.n_search + 1 if self.n_search else 1,
+                                           (self._off_now()[0] + 0.03 * self._finger_sign(),
+                                            self._off_now()[1]))
+                self._failed(t)
+            elif self.cues.push:
+                # bumped into something: stop and close here
+                self._stop_here(pr, back=0.005)
+                self._begin_close(t)
+            elif done:
+                if p.tactile and self.rng.random() < 0.85:
+                    # nothing felt at the end of the approach: the object is not between the fingers
+                    self._failed(t)
+                else:
+                    self._begin_close(t)
+        elif ph == Phase.CLOSE:
+            if not getattr(self, "_close_started", True):
+                if done:
+                    self._begin_close(t)
+            else:
+                s_f = p.close_s
+                stall_seen = self.cues.stall or (p.tactile and tp is not None and tp.grasp)
+                if stall_seen and self._stall_t < 0:
+                    self._stall_t = t
+                if self._stall_t >= 0 and t - self._stall_t >= p.close_hold_s:
+                    s_f = 0.0
+                    if self._holding(tp):
+                        self._held = True
+                        self._load_ref = None
+                        self._move(t, self._target + np.array([0.0, 0.0, k.lift_m]),
+                                   p.transport_speed_m_s)
+                        self._enter(Phase.LIFT, t)
+                    else:
+                        self._open_then_fail(t)
+                elif t - self.t_phase > 4.0:
+                    # closed a long time without noticing anything: give up this attempt
+                    self._open_then_fail(t)
+        elif ph == Phase.BACKOFF:
+            if getattr(self, "_opening_until", -1.0) > t:
+                s_x = p.open_s
+            if done and getattr(self, "_opening_until", -1.0) <= t:
+                self._start_attempt(t)
+        elif ph in (Phase.LIFT, Phase.TRANSPORT):
+            if self._lost(pr, tp, t):
+                self._held = False
+                self._after_drop(t)
+            elif done and ph == Phase.LIFT:
+                goal = self.place_belief + np.array([0.0, 0.0, k.lift_m + 0.01])
+                self._move(t, goal, p.transport_speed_m_s)
+                self._enter(Phase.TRANSPORT, t)
+            elif done:
+                self._move(t, self.place_belief - np.array([0.0, 0.0, 0.01]),
+                           p.approach_speed_m_s)
+                self._enter(Phase.LOWER, t)
+        elif ph == Phase.LOWER:
+            if self.cues.push or done or t - self.t_phase > 3.0:
+                self._target = pr.wrist_pos.copy() + np.array([0.0, 0.0, 0.003])
+                self._seg = None
+                self._enter(Phase.OPEN, t)
+        elif ph == Phase.OPEN:
+            s_x = p.open_s
+            if t - self.t_phase >= p.open_time_s:
+                self._held = False
+                self._move(t, self._target + np.array([0.0, 0.0, 0.08]), p.approach_speed_m_s)
+                self._enter(Phase.RETRACT, t)
+        elif ph == Phase.RETRACT:
+            if done:
+                self._enter(Phase.WAIT, t)
+        elif ph == Phase.WAIT:
+            if t - self.t_phase > p.wait_s:
+                # the experimenter did not end the trial: the object is not in the end bin
+                self.boost_until = t + 2.0
+                self._new_belief()
+                self._start_attempt(t)
+        elif ph == Phase.REZERO:
+            if done:
+                if t - self.t_phase < 1.0 + p.rezero_travel_s:
+                    rezero = t - self.t_phase >= p.rezero_travel_s - 0.5 and not getattr(
+                        self, "_rezeroed", False)
+                    if rezero:
+                        self._rezeroed = True
+                else:
+                    self._rezeroed = False
+                    self.rezeros += 1
+                    self._new_belief()
+                    self._start_attempt(t)
+
+        if s_f > 0 or s_x > 0:
+            noise = 1.0 + p.command_cv * self.rng.standard_normal()
+            s_f *= noise
+            s_x *= noise
+        a_f, a_x = self.intent_for_s(s_f, s_x)
+        return Action(self._target.copy(), self._quat.copy(), a_f, a_x,
+                      gaze_on_target=self._gaze(t, dt), rezero=rezero)
+
+    # -- helpers ---------------------------------------------------------------------------
+    def _off_now(self):
+        return self.search_offsets[self.n_search % len(self.search_offsets)] \
+            if self.n_search > 0 else (0.0, 0.0)
+
+    def _finger_sign(self) -> float:
+        return float(np.sign(np.dot(self.k.finger_dir, self._n)) or 1.0)
+
+    def _stop_here(self, pr: Proprioception, back: float = 0.0) -> None:
+        self._seg = None
+        self._target = np.asarray(pr.wrist_pos, float) - back * self._a
+
+    def _begin_close(self, t: float) -> None:
+        self._seg = None
+        self._close_started = True
+        self._stall_t = -1.0
+        self._travel = 0.0
+        self.cues.stall = False
+        self._enter(Phase.CLOSE, t)
+
+    def _holding(self, tp: TactorPercept | None) -> bool:
+        """Does the participant believe the object is in the hand?"""
+        k, p = self.k, self.p
+        if p.tactile and tp is not None and tp.felt:
+            return True
+        if p.tactile and tp is not None and not tp.felt and self.rng.random() < 0.8:
+            return False     # nothing vibrates: the hand closed on nothing
+        full = max(k.open_aperture_m - k.object_diameter_m, 1e-3)
+        travel_hat = self._travel * (1.0 + p.travel_noise * self.rng.standard_normal())
+        # closing stopped well before a full closure → something is between the fingers
+        return travel_hat < p.grasp_confidence * (k.open_aperture_m) and travel_hat < 1.3 * full
+
+    def _open_then_fail(self, t: float) -> None:
+        self._opening_until = t + self.p.open_time_s
+        self._failed(t)
+
+    def _lost(self, pr: Proprioception, tp: TactorPercept | None, t: float) -> bool:
+        """Has the object been lost from the hand (as the participant perceives it)?"""
+        if self.p.tactile and tp is not None and not tp.felt and tp.offset_t > self.t_phase - 0.1:
+            return True
+        fz = float(pr.wrist_force_n[2]) if len(pr.wrist_force_n) > 2 else 0.0
+        if t - self.t_phase < 0.4 and self.phase == Phase.LIFT:
+            self._load_ref = fz if self._load_ref is None else 0.9 * self._load_ref + 0.1 * fz
+            return False
+        if self._load_ref is None:
+            return False
+        # weight felt at the wrist fell by more than the participant notices
+        return abs(fz - self._load_ref) > self.cues.p.wrist_force_threshold_n * 1.5 and \
+            self.rng.random() < 0.3
+
+    def _after_drop(self, t: float) -> None:
+        """Re-grasp after a drop: the object fell near where the hand is."""
+        self.boost_until = t + 2.0
+        self.n_attempts += 1
+        self._opening_until = t + self.p.open_time_s
+        self.n_search = 0
+        self._new_belief()
+        back = self._target + np.array([0.0, 0.0, 0.02])
+        self._move(t, back, self.p.approach_speed_m_s * 2.0)
+        self._enter(Phase.BACKOFF, t)
