@@ -74,7 +74,12 @@ class EmgSynth:
         self.p = params
         self.fs = fs
         self.dt = 1.0 / fs
-        self._rng = rng
+        # independent streams: chunking a block never changes which number goes where
+        seeds = rng.integers(0, 2**63 - 1, 3)
+        self._rng_src = np.random.default_rng(seeds[0])
+        self._rng_base = np.random.default_rng(seeds[1])
+        self._rng_drift = np.random.default_rng(seeds[2])
+        self._n_done = 0
         self._bs, self._as = shwedyk_filter(params.f_low_hz, params.f_high_hz, fs)
         self._sos_bp = signal.butter(4, [20.0, 450.0], btype="bandpass", fs=fs, output="sos")
         # shaping + band-pass of the two muscle sources and of the two noise floors
@@ -97,16 +102,17 @@ class EmgSynth:
         """Current muscle activations (flexor, extensor), 0..1."""
         return self._act.copy()
 
-    def _advance_drift(self, n: int) -> None:
-        dt_s = n * self.dt
+    #: drift is updated on a fixed grid of this many samples (100 ms at 1 kHz)
+    DRIFT_STEP = 100
+
+    def _advance_drift(self) -> None:
+        dt_s = self.DRIFT_STEP * self.dt
         p = self.p
-        if p.gain_walk_per_sqrt_h > 0:
-            self.log_gain += self._rng.normal(0.0, p.gain_walk_per_sqrt_h * np.sqrt(dt_s / 3600.0), 2)
-        if p.offset_walk_per_sqrt_10min > 0 or p.offset_bias_per_10min != 0:
-            self.drift_floor += (p.offset_bias_per_10min * dt_s / 600.0
-                                 + self._rng.normal(0.0, p.offset_walk_per_sqrt_10min
-                                                    * np.sqrt(dt_s / 600.0), 2))
-            np.clip(self.drift_floor, 0.0, 1.0, out=self.drift_floor)
+        z = self._rng_drift.standard_normal(4)
+        self.log_gain += p.gain_walk_per_sqrt_h * np.sqrt(dt_s / 3600.0) * z[:2]
+        self.drift_floor += (p.offset_bias_per_10min * dt_s / 600.0
+                             + p.offset_walk_per_sqrt_10min * np.sqrt(dt_s / 600.0) * z[2:])
+        np.clip(self.drift_floor, 0.0, 1.0, out=self.drift_floor)
 
     def _activation_block(self, intent: np.ndarray, n: int) -> np.ndarray:
         """(n, 2) activations for intents held constant over the block (exact solution)."""
@@ -123,18 +129,28 @@ class EmgSynth:
         if not np.all(np.isfinite(intent)):
             raise ValueError(f"intent {intent} is not finite")
         act = self._activation_block(intent, n)
-        self._advance_drift(n)
-        white = self._rng.standard_normal((n, 4))
+        white = self._rng_src.standard_normal((n, 4))
         shaped, self._zs = signal.lfilter(self._bs, self._as, white, axis=0, zi=self._zs)
         shaped, self._zbp = signal.sosfilt(self._sos_bp, shaped, axis=0, zi=self._zbp)
         shaped *= self._bp_gain
         src = shaped[:, :2] * np.sqrt(act) * self._mvc            # muscle sources
         elec = src @ self._mix.T                                   # crosstalk
-        gain = np.exp(self.log_gain)
-        floor = shaped[:, 2:] * (self.drift_floor * self._mvc)     # drift noise floor
-        base = self._rng.standard_normal((n, 2)) * self.p.baseline_rms_v
+        base = self._rng_base.standard_normal((n, 2)) * self.p.baseline_rms_v
+        # drift: piecewise constant on the absolute DRIFT_STEP grid
+        out = np.empty((n, 2))
+        i = 0
+        while i < n:
+            to_next = self.DRIFT_STEP - (self._n_done % self.DRIFT_STEP)
+            j = min(n, i + to_next)
+            gain = np.exp(self.log_gain)
+            floor = self.drift_floor * self._mvc
+            out[i:j] = elec[i:j] * gain + shaped[i:j, 2:] * floor + base[i:j]
+            self._n_done += j - i
+            if self._n_done % self.DRIFT_STEP == 0:
+                self._advance_drift()
+            i = j
         self.t_s += n * self.dt
-        return elec * gain + floor + base
+        return out
 
     def hold(self, intent_flexor: float, intent_extensor: float, duration_s: float,
              block: int = 10) -> np.ndarray:

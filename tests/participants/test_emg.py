@@ -1,0 +1,87 @@
+"""Synthetic sEMG: spectrum, envelope, crosstalk, activation dynamics, chunking, seeding."""
+import numpy as np
+import pytest
+from scipy import signal
+
+from myotact.participants.emg import EmgParams, EmgSynth
+
+FS = 1000.0
+
+
+def _envelope(x):
+    """Reference envelope of SYSTEM.md §3.1 (band-pass 20–450 Hz, rectify, 5 Hz low-pass)."""
+    bp = signal.butter(4, [20, 450], btype="bandpass", fs=FS, output="sos")
+    lp = signal.butter(2, 5.0, fs=FS, output="sos")
+    return signal.sosfilt(lp, np.abs(signal.sosfilt(bp, x, axis=0)), axis=0)
+
+
+def _synth(seed=0, **kw):
+    return EmgSynth(EmgParams(**kw), np.random.default_rng(seed))
+
+
+def test_most_power_in_20_450_hz():
+    x = _synth().hold(0.5, 0.0, 10.0)[:, 0]
+    f, p = signal.welch(x, fs=FS, nperseg=1024)
+    frac = p[(f >= 20) & (f <= 450)].sum() / p.sum()
+    assert frac > 0.95
+    peak = f[np.argmax(p)]
+    assert 30 <= peak <= 200          # sEMG power peaks in the 50–150 Hz region
+
+
+def test_envelope_follows_activation():
+    s = _synth(1)
+    # a staircase of intents, each held 1 s
+    levels = [0.0, 0.1, 0.4, 0.2, 0.8, 0.05, 0.6, 0.0]
+    x = np.concatenate([s.hold(a, 0.0, 1.0) for a in levels])
+    env = _envelope(x)[:, 0]
+    means = np.array([env[i * 1000 + 500:(i + 1) * 1000].mean() for i in range(len(levels))])
+    # amplitude ∝ sqrt(activation) (Shwedyk: variance ∝ force)
+    r = np.corrcoef(means, np.sqrt(levels))[0, 1]
+    assert r > 0.99
+    assert np.all(np.diff(np.argsort(means)) != 0)
+    assert means[4] > means[2] > means[3] > means[1] > means[0]
+
+
+def test_mvc_amplitude_and_crosstalk():
+    s = _synth(2, mvc_rms_flexor_v=0.8, mvc_rms_extensor_v=0.4, crosstalk_fx=0.25,
+               crosstalk_xf=0.15)
+    x = s.hold(1.0, 0.0, 5.0)[500:]
+    rms = np.sqrt(np.mean(x ** 2, axis=0))
+    assert rms[0] == pytest.approx(0.8, rel=0.08)
+    # extensor electrode reads 15 % of the flexor source
+    assert rms[1] == pytest.approx(0.15 * 0.8, rel=0.1)
+    rest = s.hold(0.0, 0.0, 3.0)[1000:]
+    assert np.sqrt(np.mean(rest ** 2, axis=0)).max() < 0.02   # baseline + drift floor only
+
+
+def test_onset_faster_than_offset():
+    s = _synth(3)
+    s.synthesise(1.0, 0.0, 50)
+    on = s.activation[0]
+    s.hold(1.0, 0.0, 0.5)
+    s.synthesise(0.0, 0.0, 50)
+    off = 1.0 - s.activation[0]
+    assert on > off                   # more of the way after 50 ms when rising than falling
+
+
+def test_chunked_equals_whole_and_seeded():
+    a = _synth(4).synthesise(0.3, 0.1, 1000)
+    s = _synth(4)
+    b = np.concatenate([s.synthesise(0.3, 0.1, n) for n in (7, 93, 250, 1, 649)])
+    np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)
+    c = _synth(5).synthesise(0.3, 0.1, 1000)
+    assert not np.allclose(a, c)
+
+
+def test_drift_raises_rest_envelope():
+    s = _synth(6, offset_bias_per_10min=0.05, offset_walk_per_sqrt_10min=0.0,
+               gain_walk_per_sqrt_h=0.0)
+    early = _envelope(s.hold(0.0, 0.0, 2.0))[1000:].mean(axis=0)
+    s.hold(0.0, 0.0, 600.0, block=1000)      # ten minutes
+    late = _envelope(s.hold(0.0, 0.0, 2.0))[1000:].mean(axis=0)
+    assert np.all(late > 3 * early)
+
+
+def test_bad_intent_rejected():
+    with pytest.raises(ValueError, match="not finite"):
+        _synth().synthesise(float("nan"), 0.0, 10)
