@@ -54,6 +54,19 @@ class TaskKnowledge:
     closing_speed_m_s: float = 0.3
     lift_m: float = 0.10
 
+    @classmethod
+    def from_geometry(cls, geo, lift_m: float = 0.10) -> "TaskKnowledge":
+        """From the bench's nominal layout (``Bench.geometry``: what the experimenter set up and
+        a person remembers after practice with vision; never the live object state)."""
+        f = lambda name: np.array(getattr(geo, name), dtype=float)   # noqa: E731
+        return cls(home_pos=f("home_pos"), home_quat=f("hand_quat"), grasp_pos=f("grasp_pos"),
+                   grasp_quat=f("hand_quat"), place_pos=f("place_pos"),
+                   rezero_pos=f("rezero_pos"), approach_dir=f("approach_dir"),
+                   finger_dir=f("finger_dir"), finger_length_m=float(geo.finger_length_m),
+                   open_aperture_m=float(geo.open_aperture_m),
+                   object_diameter_m=float(geo.object_diameter_m),
+                   closing_speed_m_s=float(geo.closing_speed_m_s), lift_m=lift_m)
+
 
 @dataclass(slots=True)
 class Proprioception:

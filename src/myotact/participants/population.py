@@ -180,18 +180,18 @@ class Participant:
         """Raw sEMG of a rest window (a re-zero)."""
         return self.emg.hold(0.0, 0.0, duration_s, block)
 
-    def learn_calibration(self, calibration, flexion_env_mean: tuple) -> None:
+    def learn_calibration(self, calibration, mvc_env=None) -> None:
         """Learn (in practice) how hard to contract for a wanted normalised command.
 
         ``calibration`` has the attributes of ``[calibration]`` (offset_*, lower_*, upper_*) or
-        is its dict; ``flexion_env_mean`` = the mean offset-corrected envelopes (flexor during
-        the flexion MVC, extensor during the extension MVC): the envelope at full activation.
+        is its dict; ``mvc_env`` = the mean offset-corrected envelopes at MVC (flexor, extensor);
+        by default twice the upper thresholds (upper = 50 % of the MVC mean, paper §II-B-1).
         """
         get = (calibration.get if isinstance(calibration, dict)
                else lambda k: getattr(calibration, k))
         lo = np.array([get("lower_flexor"), get("lower_extensor")], float)
         up = np.array([get("upper_flexor"), get("upper_extensor")], float)
-        mvc = np.asarray(flexion_env_mean, float)
+        mvc = 2.0 * up if mvc_env is None else np.asarray(mvc_env, float)
         if not np.all(mvc > 0):
             raise ValueError(f"MVC envelopes {mvc}: expected positive values")
         self._map = (lo, up, mvc)

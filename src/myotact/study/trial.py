@@ -63,3 +63,209 @@ class TrialResult:
                 "completed": bool(self.success), "duration_s": float(self.duration_s),
                 "steps": int(self.steps), "rezeros": int(self.rezeros),
                 "attempts": int(self.attempts), "fast_slips": int(self.fast_slips)}
+
+
+def task_knowledge(bench):
+    """What the participant knows of the task before the trial: the bench's nominal layout."""
+    from myotact.participants.policy import TaskKnowledge
+    return TaskKnowledge.from_geometry(bench.geometry)
+
+
+def _get(obj, *names, default=None):
+    for n in names:
+        if isinstance(obj, dict):
+            if n in obj:
+                return obj[n]
+        elif hasattr(obj, n):
+            return getattr(obj, n)
+    return default
+
+
+def _proprio(raw, t: float):
+    """The bench's proprioception → the participant's :class:`Proprioception`."""
+    from myotact.participants.policy import Proprioception
+    pos = np.asarray(_get(raw, "wrist_pos", "wrist_pos_m"), float)
+    force = np.asarray(_get(raw, "wrist_force_n", "wrist_force", "resistance_n",
+                            default=np.zeros(3)), float)
+    speed = float(_get(raw, "finger_speed_m_s", "motor_sound", "finger_speed", default=0.0))
+    stall = bool(_get(raw, "stalled", "stall", default=False))
+    return Proprioception(t, pos, force, speed, stall)
+
+
+def calibrate_participant(participant, config, window_s: float | None = None):
+    """The calibration procedure of paper §II-B-1 on the participant's own synthetic sEMG.
+
+    Returns the :class:`myotact.control.Calibration`; the participant learns it (practice).
+    """
+    from myotact.control import calibrate
+    w = window_s if window_s is not None else float(
+        getattr(getattr(config, "study", None), "calibration_window_s", 5.0))
+    rest, flex, ext = participant.calibration_windows(w)
+    cal = calibrate(rest, flex, ext, config)
+    participant.learn_calibration(cal)
+    return cal
+
+
+class _EmgFeed:
+    """The participant's sEMG of the current policy period, one sample per tick."""
+
+    __slots__ = ("block", "i")
+
+    def __init__(self):
+        self.block = np.zeros((1, 2))
+        self.i = 0
+
+    def __call__(self):
+        b = self.block[self.i]
+        self.i += 1
+        return float(b[0]), float(b[1])
+
+    def next_sample(self):
+        return self()
+
+
+def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
+              rng: np.random.Generator, scorer=None, trial_index: int | None = None,
+              reset: bool = True, record: bool = True, render_current: bool = True
+              ) -> TrialResult:
+    """Run one trial of the reach-to-pick-and-place task in the closed loop.
+
+    ``participant`` is calibrated (:func:`calibrate_participant`) and ``controller`` carries its
+    calibration. ``rng`` drives the participant's sensory and motor noise of this trial; the
+    same participant state, bench seed and rng give the same trial. The trial ends on success
+    (the :class:`TrialScorer`, the experimenter's button) or at ``limit_s``.
+    """
+    from myotact.control import EnvelopeFilter, TactorSynth
+    from myotact.devices.bench import BenchDevice
+    from myotact.study.scoring import ScoringGeometry, TrialScorer
+
+    if not (limit_s > 0 and math.isfinite(limit_s)):
+        raise ValueError(f"limit_s = {limit_s!r}: expected a positive number of seconds")
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng: expected a numpy.random.Generator, got {type(rng).__name__}")
+    cfg = controller.config
+    if reset:
+        bench.reset()
+    controller.reset()
+    if scorer is None:
+        scorer = TrialScorer(ScoringGeometry.from_bench(bench, cfg.study))
+    else:
+        scorer.reset()
+    know = task_knowledge(bench)
+    participant.begin_trial(know, rng, trial_index, carrier_hz=cfg.feedback.carrier_hz)
+    feed = _EmgFeed()
+    device = BenchDevice(bench, feed)
+
+    period = max(1, int(round(participant.params.policy.period_s / TICK_S)))
+    n_max = int(round(limit_s / TICK_S))
+    # per-tick records
+    R = {k: np.zeros(n_max) for k in (
+        "emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close", "u_open", "motor",
+        "pressure", "contact_raw", "contact_x", "tactor_amp", "tactor_hz", "tactor_env",
+        "aperture", "plate_force")}
+    side = np.zeros(n_max, np.int8)
+    gaze = np.ones(n_max, bool)
+    fast = np.zeros(n_max, np.int8)
+    slow = np.zeros(n_max, np.int8)
+    obj_pos = np.zeros((n_max, 3))
+    obj_quat = np.zeros((n_max, 4))
+    emg_f, emg_x = R["emg_flexor"], R["emg_extensor"]
+    amp_a, hz_a, env_a = R["tactor_amp"], R["tactor_hz"], R["tactor_env"]
+    rezeros = 0
+    gaze_now = True
+    k = 0
+    success = False
+    step = controller.step
+    read, write = device.read, device.write
+    while k < n_max:
+        t = k * TICK_S
+        if k % period == 0:
+            k0 = max(0, k - period)
+            if k > 0:
+                a_amp = float(amp_a[k0:k].max())
+                a_hz = float(hz_a[k - 1])
+                e_lo, e_hi = float(env_a[k0:k].min()), float(env_a[k0:k].max())
+            else:
+                a_amp = a_hz = e_lo = e_hi = 0.0
+            pr = _proprio(bench.proprioception(), t)
+            act = participant.act(pr, a_amp, a_hz, e_lo, e_hi, trial_over=False)
+            bench.set_wrist_target(act.wrist_pos, act.wrist_quat)
+            gaze_now = act.gaze_on_target
+            if act.rezero and k >= 2000:
+                env = EnvelopeFilter(cfg).process(np.column_stack(
+                    (emg_f[k - 2000:k], emg_x[k - 2000:k])))[1000:]
+                controller.rezero(env)
+                rezeros += 1
+            feed.block = participant.emg_block(period)
+            feed.i = 0
+        frame = read()
+        cmd = step(frame)
+        write(cmd)
+        # recording and scoring (truth: never shown to the participant)
+        tr = bench.truth()
+        pos = _get(tr, "object_pos")
+        quat = _get(tr, "object_quat")
+        emg_f[k] = frame.emg_flexor
+        emg_x[k] = frame.emg_extensor
+        R["pressure"][k] = frame.pressure
+        R["contact_raw"][k] = frame.contact_raw
+        R["s_flexor"][k] = cmd.s_flexor
+        R["s_extensor"][k] = cmd.s_extensor
+        R["u_close"][k] = cmd.u_close
+        R["u_open"][k] = cmd.u_open
+        R["motor"][k] = cmd.motor
+        side[k] = cmd.contact_side
+        R["contact_x"][k] = cmd.contact_x
+        amp_a[k] = cmd.tactor_amp
+        hz_a[k] = cmd.tactor_hz
+        env_a[k] = cmd.tactor_env
+        fast[k] = cmd.fast_slip
+        slow[k] = cmd.slow_slip
+        gaze[k] = gaze_now
+        R["aperture"][k] = _get(tr, "aperture_m", "aperture", default=math.nan)
+        R["plate_force"][k] = _get(tr, "plate_force_n", "plate_force", default=math.nan)
+        obj_pos[k] = pos
+        obj_quat[k] = quat
+        k += 1
+        _, success = scorer.update(t, pos, _hand_open(tr, know), quat)
+        if success:
+            break
+    participant.end_trial()
+    n = k
+    res = scorer.result
+    tt = np.arange(n) * TICK_S
+    signals = {}
+    if record:
+        signals = {name: a[:n].copy() for name, a in R.items()}
+        signals["contact_side"] = side[:n].copy()
+        signals["gaze_on_target"] = gaze[:n].copy()
+        signals["object_pos"] = obj_pos[:n].copy()
+        signals["object_quat"] = obj_quat[:n].copy()
+        env = EnvelopeFilter(cfg).process(np.column_stack((emg_f[:n], emg_x[:n])))
+        signals["env_flexor"] = env[:, 0]
+        signals["env_extensor"] = env[:, 1]
+        if render_current and np.any(amp_a[:n] > 0):
+            signals["tactor_current"] = TactorSynth(cfg, render_hz=1000.0).render(
+                amp_a[:n], hz_a[:n], env_a[:n])
+        else:
+            signals["tactor_current"] = np.zeros(n)
+    dur = n * TICK_S
+    tr_s = res.time_remaining(limit_s, getattr(cfg.study, "success_floor_s", 0.1))
+    return TrialResult(
+        score=float(res.score), success=bool(res.success),
+        success_time_s=float(res.success_time_s), time_remaining=float(tr_s),
+        duration_s=dur if res.success else float(limit_s), steps=n, t=tt, signals=signals,
+        fast_slips=int(fast[:n].sum()), slow_slips=int(slow[:n].sum()), rezeros=rezeros,
+        attempts=int(participant.policy.n_attempts), condition=participant.condition,
+        participant=participant.id, milestone_times_s=tuple(res.milestone_times_s),
+        extra={"look_away": float(1.0 - gaze[:n].mean()) if n else math.nan})
+
+
+def _hand_open(truth, know) -> bool:
+    """For scoring: the hand is open when it does not hold the object (true contacts of thumb
+    and fingers with the object), or — without contact truth — by its aperture."""
+    held = _get(truth, "object_held", "held")
+    if held is not None:
+        return not bool(held)
+    ap = _get(truth, "aperture_m", "aperture")
+    return ap is None or ap > know.object_diameter_m + 0.01
