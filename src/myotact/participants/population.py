@@ -62,9 +62,12 @@ class Population:
         lg = lambda med, s: float(med * math.exp(rng.normal(0.0, s)))   # noqa: E731
         u = lambda lo, hi: float(rng.uniform(min(lo, hi), max(lo, hi)))  # noqa: E731
         drift = math.exp(rng.normal(0.0, c.drift_sigma_log))
+        # a person-level amplitude (skin, subcutaneous fat) and a smaller per-site ratio
+        person = lg(c.mvc_median_v, c.mvc_sigma_log * math.sqrt(0.85))
+        site = c.mvc_sigma_log * math.sqrt(0.15)
         emg = EmgParams(
-            mvc_rms_flexor_v=lg(c.mvc_median_v, c.mvc_sigma_log),
-            mvc_rms_extensor_v=lg(c.mvc_median_v, c.mvc_sigma_log),
+            mvc_rms_flexor_v=lg(person, site),
+            mvc_rms_extensor_v=lg(person, site),
             crosstalk_fx=u(c.crosstalk_lo, c.crosstalk_hi),
             crosstalk_xf=u(c.crosstalk_lo, c.crosstalk_hi),
             baseline_rms_v=c.baseline_rms_v, tau_on_s=c.tau_on_s, tau_off_s=c.tau_off_s,
@@ -175,6 +178,16 @@ class Participant:
         ext = self.emg.hold(co, 1.0, window_s, block)
         self.emg.hold(0.0, 0.0, 1.0, block)
         return rest, flex, ext
+
+    def reposition_electrodes(self) -> None:
+        """The experimenter re-places the electrodes after a failed calibration: less crosstalk
+        (a new draw in the lower half of the range), same person."""
+        e = self.params.emg
+        lo = 0.5 * min(e.crosstalk_fx, e.crosstalk_xf)
+        new = dataclasses.replace(e, crosstalk_fx=float(self._rng.uniform(lo, e.crosstalk_fx)),
+                                  crosstalk_xf=float(self._rng.uniform(lo, e.crosstalk_xf)))
+        self.params = dataclasses.replace(self.params, emg=new)
+        self.emg = EmgSynth(new, np.random.default_rng(self._rng.integers(2**63 - 1)))
 
     def rest_window(self, duration_s: float = 1.0, block: int = 10) -> np.ndarray:
         """Raw sEMG of a rest window (a re-zero)."""

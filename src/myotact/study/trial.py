@@ -92,18 +92,28 @@ def _proprio(raw, t: float):
     return Proprioception(t, pos, force, speed, stall)
 
 
-def calibrate_participant(participant, config, window_s: float | None = None):
+def calibrate_participant(participant, config, window_s: float | None = None,
+                          max_attempts: int = 4):
     """The calibration procedure of paper §II-B-1 on the participant's own synthetic sEMG.
 
     Returns the :class:`myotact.control.Calibration`; the participant learns it (practice).
+    A :class:`CalibrationError` (crosstalk too strong) makes the experimenter re-place the
+    electrodes and repeat, up to ``max_attempts`` times; then it is raised.
     """
-    from myotact.control import calibrate
+    from myotact.control import CalibrationError, calibrate
     w = window_s if window_s is not None else float(
         getattr(getattr(config, "study", None), "calibration_window_s", 5.0))
-    rest, flex, ext = participant.calibration_windows(w)
-    cal = calibrate(rest, flex, ext, config)
-    participant.learn_calibration(cal)
-    return cal
+    for attempt in range(max_attempts):
+        rest, flex, ext = participant.calibration_windows(w)
+        try:
+            cal = calibrate(rest, flex, ext, config)
+        except CalibrationError:
+            if attempt == max_attempts - 1:
+                raise
+            participant.reposition_electrodes()   # as an experimenter would
+            continue
+        participant.learn_calibration(cal)
+        return cal
 
 
 class _EmgFeed:
