@@ -90,6 +90,8 @@ class EmgSynth:
         _, hs = signal.freqz(self._bs, self._as, worN=w, fs=fs)
         self._bp_gain = 1.0 / np.sqrt(np.sum(np.abs(h * hs) ** 2) / np.sum(np.abs(hs) ** 2))
         self._act = np.zeros(2)
+        self._buf = np.zeros((0, 6))
+        self._bi = 0
         self._mvc = np.array([params.mvc_rms_flexor_v, params.mvc_rms_extensor_v])
         self._mix = np.array([[1.0, params.crosstalk_fx], [params.crosstalk_xf, 1.0]])
         self.log_gain = np.zeros(2)
@@ -114,6 +116,34 @@ class EmgSynth:
                              + p.offset_walk_per_sqrt_10min * np.sqrt(dt_s / 600.0) * z[2:])
         np.clip(self.drift_floor, 0.0, 1.0, out=self.drift_floor)
 
+    #: unit noise is generated (and shaped) this many samples at a time; it does not depend on
+    #: the intent, so pre-generating it keeps the output identical for any chunking
+    NOISE_CHUNK = 2000
+
+    def _refill(self) -> None:
+        m = self.NOISE_CHUNK
+        white = self._rng_src.standard_normal((m, 4))
+        shaped, self._zs = signal.lfilter(self._bs, self._as, white, axis=0, zi=self._zs)
+        shaped, self._zbp = signal.sosfilt(self._sos_bp, shaped, axis=0, zi=self._zbp)
+        shaped *= self._bp_gain
+        base = self._rng_base.standard_normal((m, 2)) * self.p.baseline_rms_v
+        self._buf = np.hstack((shaped, base))
+        self._bi = 0
+
+    def _noise(self, n: int):
+        """The next n samples of shaped unit noise (n, 4) and baseline noise (n, 2)."""
+        parts = []
+        need = n
+        while need > 0:
+            if self._bi >= self._buf.shape[0]:
+                self._refill()
+            j = min(self._buf.shape[0], self._bi + need)
+            parts.append(self._buf[self._bi:j])
+            need -= j - self._bi
+            self._bi = j
+        b = parts[0] if len(parts) == 1 else np.vstack(parts)
+        return b[:, :4], b[:, 4:]
+
     def _activation_block(self, intent: np.ndarray, n: int) -> np.ndarray:
         """(n, 2) activations for intents held constant over the block (exact solution)."""
         a0 = self._act
@@ -129,13 +159,9 @@ class EmgSynth:
         if not np.all(np.isfinite(intent)):
             raise ValueError(f"intent {intent} is not finite")
         act = self._activation_block(intent, n)
-        white = self._rng_src.standard_normal((n, 4))
-        shaped, self._zs = signal.lfilter(self._bs, self._as, white, axis=0, zi=self._zs)
-        shaped, self._zbp = signal.sosfilt(self._sos_bp, shaped, axis=0, zi=self._zbp)
-        shaped *= self._bp_gain
+        shaped, base = self._noise(n)
         src = shaped[:, :2] * np.sqrt(act) * self._mvc            # muscle sources
         elec = src @ self._mix.T                                   # crosstalk
-        base = self._rng_base.standard_normal((n, 2)) * self.p.baseline_rms_v
         # drift: piecewise constant on the absolute DRIFT_STEP grid
         out = np.empty((n, 2))
         i = 0
