@@ -2,10 +2,10 @@
 
 For one participant (a :class:`myotact.participants.Participant`):
 
-1. **don and calibrate** — the participant's three 5 s windows of synthetic sEMG (rest, flexion
-   MVC, extension MVC) go through the real :func:`myotact.control.calibrate`; a
-   :class:`~myotact.control.CalibrationError` makes the participant repeat it (at most 3 times);
-   the participant learns the thresholds (:meth:`Participant.learn_calibration`);
+1. **don and calibrate** — :func:`myotact.study.trial.calibrate_participant`: the participant's
+   three 5 s windows of synthetic sEMG (rest, flexion MVC, extension MVC) go through the real
+   :func:`myotact.control.calibrate`; a :class:`~myotact.control.CalibrationError` makes the
+   experimenter re-place the electrodes and repeat; the participant learns the thresholds;
 2. **practice with vision** until ``practice_vision_successes`` (2) successes (at most
    ``practice_vision_max_s`` in all);
 3. **practice without vision**, ``practice_blind_s`` (5 min), ending early after
@@ -46,6 +46,25 @@ class SessionSummary:
     wall_s: float
     practice_trials: int
     calibration_attempts: int
+
+
+#: Pauses between the calibration windows (s): 1 s after rest, 2 s after flexion, 1 s after
+#: extension (Participant.calibration_windows).
+_CALIBRATION_PAUSES_S = 4.0
+
+
+def _count_calibration(participant) -> list[float]:
+    """Record the simulated seconds of each calibration attempt (windows + pauses)."""
+    method = participant.calibration_windows
+    seconds: list[float] = []
+
+    def counted(*args, **kwargs):
+        rest, flex, ext = method(*args, **kwargs)
+        seconds.append((len(rest) + len(flex) + len(ext)) * 0.001 + _CALIBRATION_PAUSES_S)
+        return rest, flex, ext
+
+    participant.calibration_windows = counted
+    return seconds
 
 
 def session_rng(participant_seed: int, phase: int, index: int) -> np.random.Generator:
@@ -93,11 +112,10 @@ def run_session(participant, config: Config, study_seed: int, out_path: str | Pa
     ``study_config`` (the study's config TOML) is kept in ``/meta`` to check a resume against.
     """
     from myotact.bench import Bench
-    from myotact.control import CalibrationError, Controller, calibrate
-    from myotact.control.calibration import envelope_means
+    from myotact.control import Controller
     from myotact.study.recording import SessionWriter
     from myotact.study.scoring import ScoringGeometry
-    from myotact.study.trial import run_trial
+    from myotact.study.trial import calibrate_participant, run_trial
 
     wall0 = time.perf_counter()
     sc = config.study
@@ -107,23 +125,15 @@ def run_session(participant, config: Config, study_seed: int, out_path: str | Pa
     simulated_s = 0.0
     steps = 0
 
-    # 1. don and calibrate, on the participant's synthetic sEMG
-    cal = None
-    attempts = 0
-    last_err = None
-    while cal is None and attempts < 3:
-        attempts += 1
-        rest, flex, ext = participant.calibration_windows(sc.calibration_window_s)
-        simulated_s += (rest.shape[0] + flex.shape[0] + ext.shape[0]) * 0.001 + 4.0  # + pauses
-        try:
-            cal = calibrate(rest, flex, ext, config)
-        except CalibrationError as exc:
-            last_err = exc
-    if cal is None:
-        raise CalibrationError(f"participant {pid}: calibration failed 3 times: {last_err}")
-    flex_m = envelope_means(flex, config, name="flexion")[0] + cal.offset_flexor
-    ext_m = envelope_means(ext, config, name="extension")[1] + cal.offset_extensor
-    participant.learn_calibration(cal, (flex_m, ext_m))
+    # 1. don and calibrate, on the participant's synthetic sEMG (the participants engineer's
+    #    procedure around myotact.control.calibrate: electrodes re-placed after a failure)
+    windows = _count_calibration(participant)
+    try:
+        cal = calibrate_participant(participant, config, sc.calibration_window_s)
+    finally:
+        del participant.calibration_windows           # the class's method again
+    attempts = len(windows)
+    simulated_s += sum(windows)
     cfg = config.replace(calibration=cal.as_config_section())
 
     bench = Bench(cfg, seed=pseed % 2**31)
