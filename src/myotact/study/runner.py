@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import json
+import math
 import multiprocessing as mp
 import os
 import time
@@ -132,8 +133,9 @@ def _run_sessions(todo, cfg, seed, sessions: Path, n_trials: int, failed, worker
     config_text = cfg.to_toml(comments=False)
     if workers == 1:
         from myotact.study.protocol import run_session
+        from myotact.participants import Participant
         for part in todo:
-            run_session(part, cfg, seed, sessions / f"{part.id}.h5", trials=n_trials,
+            run_session(Participant(part.params), cfg, seed, sessions / f"{part.id}.h5", trials=n_trials,
                         failed=failed.get(part.id, frozenset()),
                         on_trial=lambda pid, i: on_trial(), study_config=config_text)
             on_done(part.id)
@@ -177,6 +179,17 @@ def _session_task(params, config, seed, path, trials, failed, queue, config_text
     return {"participant": s.participant, "simulated_s": s.simulated_s, "steps": s.steps}
 
 
+def _json_safe(x: Any) -> Any:
+    """NaN/inf → null (JSON has no NaN); containers recursively."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    return x
+
+
 def finish_study(out_dir: str | Path, *, seed: int, workers: int, wall_s: float,
                  config: Config | None = None, permutations: int = 10000,
                  console=None) -> dict:
@@ -204,7 +217,7 @@ def finish_study(out_dir: str | Path, *, seed: int, workers: int, wall_s: float,
     if analyse is not None:
         res = analyse(parts_df, permutations=permutations, seed=seed)
         tmp = out / "stats.json.part"
-        tmp.write_text(json.dumps(res.to_dict(), indent=2, allow_nan=False) + "\n")
+        tmp.write_text(json.dumps(_json_safe(res.to_dict()), indent=2, allow_nan=False) + "\n")
         tmp.replace(out / "stats.json")
     try:
         from myotact.report import build_report
