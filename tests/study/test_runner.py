@@ -1,0 +1,102 @@
+"""The study runner end to end on a tiny study: deterministic for any worker count, resumable
+after a kill with the same results, CLI errors. Needs the bench and the participants."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from myotact.cli.study import study as study_cmd
+from myotact.config import Config
+
+try:
+    from myotact.bench import Bench  # noqa: F401
+    from myotact.participants import draw_cohort  # noqa: F401
+    from myotact.study.trial import run_trial  # noqa: F401
+    READY = True
+except ImportError:
+    READY = False
+needs_sim = pytest.mark.skipif(not READY, reason="bench/participants/run_trial not in this build")
+
+SRC = str(Path(__file__).resolve().parents[2] / "src")
+# A tiny study: 3 s trials, no practice (the protocol's phases are tested by their keys).
+TINY = {"limit_s": 3.0, "practice_vision_successes": 0, "practice_blind_s": 0.0,
+        "calibration_window_s": 2.0}
+
+
+def tiny_config(tmp_path):
+    cfg = Config.default().replace(study=TINY)
+    path = tmp_path / "tiny.toml"
+    path.write_text(cfg.to_toml())
+    return cfg, path
+
+
+def files(d):
+    return {n: (d / n).read_text() for n in ("trials.csv", "participants.csv")}
+
+
+@needs_sim
+def test_worker_count_does_not_change_results(tmp_path):
+    from myotact.study.runner import run_study
+    cfg, _ = tiny_config(tmp_path)
+    a = run_study(tmp_path / "a", participants=2, trials=2, seed=3, workers=1, config=cfg,
+                  progress=False, permutations=0)
+    b = run_study(tmp_path / "b", participants=2, trials=2, seed=3, workers=2, config=cfg,
+                  progress=False, permutations=0)
+    assert files(tmp_path / "a") == files(tmp_path / "b")
+    assert a["steps"] == b["steps"] > 0 and a["simulated_s"] == b["simulated_s"]
+    assert a["simulated_s"] > a["steps"] * 1e-3            # calibration counts too
+    for k in ("software_version", "seed", "participants", "trials", "workers", "wall_s"):
+        assert k in a
+
+
+@needs_sim
+def test_interrupted_study_resumes_with_the_same_results(tmp_path):
+    from myotact.study.recording import SessionReader
+    cfg, cfg_path = tiny_config(tmp_path)
+    args = ["--participants", "2", "--trials", "2", "--seed", "4", "--workers", "1",
+            "--config", str(cfg_path), "--quiet"]
+    ref = CliRunner().invoke(study_cmd, ["--out", str(tmp_path / "ref"), *args])
+    assert ref.exit_code == 0, ref.output
+    out = tmp_path / "cut"
+    env = dict(os.environ, PYTHONPATH=SRC)
+    proc = subprocess.Popen([sys.executable, "-m", "myotact", "study", "--out", str(out), *args],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    first = out / "sessions" / "P01.h5"
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            if first.exists():
+                try:
+                    if SessionReader(first).finished:
+                        break
+                except OSError:
+                    pass
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert SessionReader(first).finished
+    assert not (out / "trials.csv").exists()              # killed before the tables
+    created = SessionReader(first).meta["created"]
+    res = CliRunner().invoke(study_cmd, ["--out", str(out), *args])
+    assert res.exit_code == 0, res.output
+    assert SessionReader(first).meta["created"] == created  # the finished session was kept
+    assert files(out) == files(tmp_path / "ref")
+    # a different seed in the same folder is refused, naming the file
+    bad = CliRunner().invoke(study_cmd, ["--out", str(out), *args[:4], "--seed", "5",
+                                         *args[6:]])
+    assert bad.exit_code != 0 and "P01.h5" in bad.output
+
+
+def test_cli_rejects_an_odd_cohort(tmp_path):
+    res = CliRunner().invoke(study_cmd, ["--out", str(tmp_path / "x"), "--participants", "3",
+                                         "--quiet"])
+    assert res.exit_code != 0
+    assert "--participants 3" in res.output or "even" in res.output
