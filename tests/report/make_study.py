@@ -223,11 +223,12 @@ def simulate_trial(rng: np.random.Generator, tactile: bool, success: bool) -> di
 
 
 def write_session(path: Path, participant: str, condition: str, seed: int, trials: list[dict],
-                  model_xml: str | None = SCENE_XML) -> None:
+                  model_xml: str | None = SCENE_XML, committed: bool = True) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     with h5py.File(path, "w") as h5:
         meta = h5.create_group("meta")
-        meta.attrs.update({"participant": participant, "condition": condition, "seed": seed,
+        meta.attrs.update({"format": "myotact-session-1", "finished": True,
+                           "participant": participant, "condition": condition, "seed": seed,
                            "software_version": "0.1.0", "config_toml": CONFIG_TOML,
                            "created": "2026-12-13T20:00:00Z"})
         if model_xml is not None:
@@ -240,6 +241,8 @@ def write_session(path: Path, participant: str, condition: str, seed: int, trial
         for i, tr in enumerate(trials):
             node = grp.create_group(f"{i:03d}")
             node.attrs.update(tr["attrs"])
+            if committed:
+                node.attrs["_committed"] = True  # as myotact.study's SessionWriter marks it
             node.create_dataset("t", data=tr["t"], compression="gzip")
             for name, data in tr["signals"].items():
                 node.create_dataset(name, data=data, compression="gzip")

@@ -165,24 +165,45 @@ def test_rendering_impossible_is_a_note(study, monkeypatch):
     assert not (study / "figures" / FIGURE_NAMES["scene"]).exists()
 
 
-def test_survey_table(study):
-    stats = json.loads((study / "stats.json").read_text())
-    stats["survey"] = {
-        "Mental Effort": {"test": "welch", "statistic": -0.55, "df": 10.5, "pvalue": 0.59,
-                          "r": 0.17, "mean_standard": 56.2, "se_standard": 9.28,
-                          "mean_tactile": 62.0, "se_tactile": 4.78,
-                          "levene": {"statistic": 1.2, "df1": 1, "df2": 14, "pvalue": 0.29}},
-        "Time Pressure": {"test": "wilcoxon", "statistic": 37.5, "pvalue": 0.60, "r": -0.13,
-                          "median_standard": 65.0, "iqr_standard": 20.0,
-                          "median_tactile": 38.0, "iqr_tactile": 37.75,
-                          "levene": {"statistic": 2.1, "df1": 1, "df2": 14, "pvalue": 0.17}},
-    }
-    (study / "stats.json").write_text(json.dumps(stats))
+def test_survey_table_i_from_the_real_statistics(study):
+    """stats.json written by myotact.stats.analyse with a survey (data/survey_example_study.csv,
+    a copy of the stats engineer's fixture tests/r/fixtures/survey_example_study.csv)."""
+    stats_mod = pytest.importorskip("myotact.stats")
+    import pandas as pd
+    from pathlib import Path
+    survey = Path(__file__).parent / "data" / "survey_example_study.csv"
+    participants = pd.read_csv(study / "participants.csv")
+    stats = stats_mod.analyse(participants, permutations=99, seed=1, survey=survey).to_dict()
+    (study / "stats.json").write_text(json.dumps(stats, allow_nan=False))
     text = _plain(_html(build_report(study)))
     assert "Table I" in text
-    assert "t(10.50) = -0.55" in text and "W = 37.5" in text
-    assert "No significant differences were found between the conditions" in text
-    assert "interquartile range" in text
+    items = stats["survey"]["items"]
+    assert len(items) >= 5
+    for name, item in items.items():
+        kind = item["test"]
+        res = item[kind]
+        assert T.item_label(name) in text
+        if "statistic" in res:
+            printed = (f"W = {res['statistic']:.1f}" if kind == "wilcoxon"
+                       else f"t({T.fmt_df(res['df'])}) = {res['statistic']:.2f}")
+            assert printed in text, printed
+    if any(item["test"] == "wilcoxon" for item in items.values()):
+        assert "interquartile range" in text
+    sig = [n for n, it in items.items() if it[it["test"]].get("pvalue", 1) < 0.05]
+    if not sig:
+        assert "no significant differences were found between the conditions" in text
+    else:
+        assert "Significant differences between the conditions were found for" in text
+
+
+def test_analyse_is_used_when_stats_json_is_missing(study):
+    pytest.importorskip("myotact.stats")
+    (study / "stats.json").unlink()
+    text = _plain(_html(build_report(study)))
+    stats = json.loads((study / "stats.json").read_text())
+    lev = stats["levene"]["score"]
+    assert f"F(1,14) = {lev['statistic']:.2f}" in text
+    assert "stats.json was missing; it was computed" in text
 
 
 # --------------------------------------------------------------------------- malformed input

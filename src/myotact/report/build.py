@@ -12,6 +12,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pandas as pd
 
@@ -38,6 +39,7 @@ class _Trace:
     why: str
     renderer: str
     model_xml: str | None
+    slips_from: str
 
 
 def build_report(study_dir: Path | str) -> Path:
@@ -69,8 +71,8 @@ def build_report(study_dir: Path | str) -> Path:
             f"pressure sensor signal p, the contact location x on the palmar or dorsal side, "
             f"the C2 tactor current I ({H.esc(trace.renderer)}, from the recorded per-tick "
             f"command), and the object's {H.esc(d.d_label)} and {H.esc(d.h_label)}. "
-            f"Fast slips ({len(d.fast_slip_s)}) and slow slips ({len(d.slow_slip_s)}) detected "
-            f"in the pressure signal are marked; the dotted line is the time of success.")
+            f"Fast slips ({len(d.fast_slip_s)}) and slow slips ({len(d.slow_slip_s)}) are "
+            f"marked ({H.esc(trace.slips_from)}); the dotted line is the time of success.")
         fig3.append(H.figure(png, "Traces of a representative tactile trial", caption))
     else:
         fig3.append(H.note("Trial traces omitted: " + notes[-1] if notes else
@@ -168,67 +170,131 @@ def _session_condition(folder: StudyFolder, sf: SessionFile) -> str:
     return str(row["condition"].iloc[0]) if len(row) else ""
 
 
-def _representative_trace(folder: StudyFolder, notes: list[str]) -> _Trace | None:
-    """The tactile trial the paper would show: successful, with a fast slip if any trial has
-    one, and of median duration among the successful tactile trials."""
-    if not folder.sessions:
-        notes.append("Trial traces omitted: no session recordings.")
-        return None
-    candidates: list[tuple[Path, TrialInfo]] = []
-    any_tactile: list[tuple[Path, TrialInfo]] = []
-    for stem, path in folder.sessions.items():
+def _candidates_from_trials_csv(folder: StudyFolder) -> list[tuple[Path, TrialInfo, bool]]:
+    """(session, trial, has_fast_slip) of the tactile trials listed in trials.csv."""
+    tr = folder.trials
+    out = []
+    for row in tr[tr["condition"] == "tactile"].itertuples(index=False):
+        path = folder.sessions.get(str(row.participant))
+        if path is None or not finite(row.trial):
+            continue
+        info = TrialInfo(index=int(row.trial), name=f"{int(row.trial):03d}", score=row.score,
+                         time_remaining=row.time_remaining,
+                         completed=bool(row.completed == 1.0), duration_s=row.duration_s)
+        out.append((path, info, finite(row.fast_slip_rate) and row.fast_slip_rate > 0))
+    return out
+
+
+def _candidates_from_sessions(folder: StudyFolder, notes: list[str]
+                              ) -> list[tuple[Path, TrialInfo, bool | None]]:
+    out = []
+    for path in folder.sessions.values():
         try:
             with SessionFile(path) as sf:
                 if _session_condition(folder, sf) != "tactile":
                     continue
-                for tr in sf.trials():
-                    any_tactile.append((path, tr))
-                    if tr.completed:
-                        candidates.append((path, tr))
+                out += [(path, tr, None) for tr in sf.trials()]
         except (ReportError, OSError, KeyError) as exc:
             notes.append(f"Session {path.name} skipped: {exc}")
+    return out
+
+
+def _readable(folder: StudyFolder, notes: list[str]) -> None:
+    """Drop session files that cannot be opened (with a note), so no figure trips on them."""
+    for stem, path in list(folder.sessions.items()):
+        try:
+            with SessionFile(path):
+                pass
+        except ReportError as exc:
+            notes.append(f"Session {path.name} skipped: {exc}")
+            del folder.sessions[stem]
+
+
+def _representative_trace(folder: StudyFolder, notes: list[str]) -> _Trace | None:
+    """The tactile trial the paper would show: successful, with a fast slip if any such trial
+    has one, and of median duration among the successful tactile trials. Candidates come from
+    trials.csv (its fast_slip_rate tells which trials slipped), else from the recordings."""
+    if not folder.sessions:
+        notes.append("Trial traces omitted: no session recordings.")
+        return None
+    _readable(folder, notes)
+    if folder.trials is not None:
+        pool = _candidates_from_trials_csv(folder)
+    else:
+        pool = _candidates_from_sessions(folder, notes)
+    if not pool:
+        notes.append("Trial traces omitted: the study has no recorded tactile trial.")
+        return None
+    candidates = [c for c in pool if c[1].completed]
     why = "a successful trial"
     if not candidates:
-        if not any_tactile:
-            notes.append("Trial traces omitted: the study has no recorded tactile trial.")
-            return None
-        best = max(tr.score if finite(tr.score) else -1 for _, tr in any_tactile)
-        candidates = [(p, tr) for p, tr in any_tactile
-                      if (tr.score if finite(tr.score) else -1) == best]
+        best = max(c[1].score if finite(c[1].score) else -1 for c in pool)
+        candidates = [c for c in pool if (c[1].score if finite(c[1].score) else -1) == best]
         why = "no tactile trial succeeded; a trial with the best score"
-    durations = np.array([tr.duration_s for _, tr in candidates], dtype=float)
+    durations = np.array([c[1].duration_s for c in candidates], dtype=float)
     median = float(np.nanmedian(durations)) if np.isfinite(durations).any() else 0.0
-    with_slip = []
-    for path, tr in candidates:
-        try:
-            with SessionFile(path) as sf:
-                sig = sf.signals(tr, ("fast_slip",))
-            if "fast_slip" in sig and np.nansum(sig["fast_slip"]) > 0:
-                with_slip.append((path, tr))
-        except (ReportError, OSError, KeyError):
-            continue
-    pool = with_slip or candidates
+    with_slip = [c for c in candidates if c[2]]
     if with_slip:
+        candidates = with_slip
         why += " with a fast slip"
-    why += f", duration closest to the median of such trials ({median:.1f} s)"
-    path, trial = min(pool, key=lambda c: abs((c[1].duration_s if finite(c[1].duration_s)
-                                               else 1e9) - median))
+    why += f", duration closest to the median of the successful tactile trials ({median:.1f} s)"
+    ordered = sorted(candidates, key=lambda c: abs((c[1].duration_s if finite(c[1].duration_s)
+                                                    else 1e9) - median))
+    for path, trial, _ in ordered[:5]:          # a damaged trial: try the next best
+        try:
+            meta, attrs, signals, model_xml = _read_trial(path, trial.index)
+            trial = TrialInfo(index=trial.index, name=trial.name,
+                              score=float(attrs.get("score", trial.score)),
+                              time_remaining=float(attrs.get("time_remaining",
+                                                             trial.time_remaining)),
+                              completed=bool(attrs.get("completed", trial.completed)),
+                              duration_s=float(attrs.get("duration_s", trial.duration_s)))
+            data, renderer, slips_from = _trace_data(signals, trial, meta, model_xml)
+        except (ReportError, OSError, KeyError, ValueError) as exc:
+            notes.append(f"Trial {trial.index} of {path.name} not drawn: {exc}")
+            continue
+        data.title = (f"Participant {path.stem} (tactile), trial {trial.index}: score "
+                      f"{trial.score:.2f}, {trial.duration_s:.1f} s")
+        return _Trace(data, path, trial, why, renderer, model_xml, slips_from)
+    notes.append("Trial traces omitted: no candidate trial could be read.")
+    return None
+
+
+def _written_by_session_writer(path: Path, index: int) -> bool:
+    """True when the trial carries SessionWriter's commit marker; files of other writers in the
+    plain §9 layout are read with the report's own reader."""
     try:
-        with SessionFile(path) as sf:
-            signals = sf.signals(trial, TRACE_SIGNALS)
-            meta = sf.meta
-            model_xml = sf.model_xml
-    except (ReportError, OSError, KeyError) as exc:
-        notes.append(f"Trial traces omitted: {exc}")
-        return None
+        with h5py.File(path, "r") as h5:
+            node = h5.get(f"trials/{index:03d}")
+            return node is not None and "_committed" in node.attrs
+    except OSError:
+        return True  # let SessionReader report the problem
+
+
+def _read_trial(path: Path, index: int) -> tuple[dict, dict, dict, str | None]:
+    """(meta, attrs, arrays, model_xml) of one trial: with the study package's
+    :class:`SessionReader` when this build has it, else with the report's own reader."""
     try:
-        data, renderer = _trace_data(signals, trial, meta, model_xml)
-    except ReportError as exc:
-        notes.append(f"Trial traces omitted: {exc}")
-        return None
-    data.title = (f"Participant {path.stem} (tactile), trial {trial.index}: score "
-                  f"{trial.score:.2f}, {trial.duration_s:.1f} s")
-    return _Trace(data, path, trial, why, renderer, model_xml)
+        from myotact.study.recording import SessionReader
+    except ImportError:
+        SessionReader = None
+    if SessionReader is not None and _written_by_session_writer(path, index):
+        try:
+            reader = SessionReader(path)
+            attrs, arrays = reader.trial(index)
+        except OSError as exc:          # SessionFileError is an OSError
+            raise ReportError(str(exc)) from None
+        meta = dict(reader.meta)
+        xml = meta.pop("model_xml", None)
+        return meta, attrs, arrays, (None if xml is None else str(xml))
+    with SessionFile(path) as sf:
+        info = next((t for t in sf.trials() if t.index == index), None)
+        if info is None:
+            raise ReportError(f"{path}: no recorded trial {index:03d}")
+        arrays = sf.signals(info, sf.signal_names(info))
+        attrs = {"score": info.score, "time_remaining": info.time_remaining,
+                 "completed": info.completed, "duration_s": info.duration_s}
+        return sf.meta, attrs, arrays, sf.model_xml
 
 
 def _any_model_xml(folder: StudyFolder) -> str | None:
@@ -250,6 +316,41 @@ def _p_grasp(meta: dict) -> float | None:
         return float(value) if finite(value) else None
     except (tomllib.TOMLDecodeError, TypeError, ValueError):
         return None
+
+
+def _session_config(meta: dict):
+    """The session's Config (from /meta config_toml), the default where it cannot be read;
+    None when this build has no config loader."""
+    try:
+        from myotact.config import Config
+    except ImportError:
+        return None
+    try:
+        return Config.from_toml(str(meta.get("config_toml", "")))
+    except Exception:  # noqa: BLE001 — an old or foreign config: fall back to the defaults
+        return Config.default()
+
+
+def _slip_events(sig: dict, rel: np.ndarray, meta: dict) -> tuple[np.ndarray, np.ndarray, str]:
+    """Times (s) of fast and slow slips: the recorded fast_slip/slow_slip datasets, else the
+    control package's offline detector (the same events as online) on the recorded pressure."""
+    if "fast_slip" in sig or "slow_slip" in sig:
+        def ev(name):
+            x = sig.get(name)
+            return rel[np.nan_to_num(np.asarray(x, float)) > 0] if x is not None else np.zeros(0)
+        return ev("fast_slip"), ev("slow_slip"), "recorded slip events"
+    if "pressure" not in sig:
+        return np.zeros(0), np.zeros(0), "no pressure recorded"
+    try:
+        from myotact.control import detect_slips
+    except ImportError:
+        return np.zeros(0), np.zeros(0), "slip events not recorded"
+    dt = float(np.median(np.diff(rel))) if rel.size > 1 else 0.001
+    events = detect_slips(np.asarray(sig["pressure"], float), _session_config(meta),
+                          u_open=np.asarray(sig["u_open"], float) if "u_open" in sig else None,
+                          dt=dt)
+    return (rel[np.asarray(events.fast, int)], rel[np.asarray(events.slow, int)],
+            "slips detected offline in the recorded pressure (myotact.control.detect_slips)")
 
 
 def _side_codes(side: np.ndarray) -> np.ndarray:
@@ -275,7 +376,7 @@ def _trace_data(sig: dict, trial: TrialInfo, meta: dict, model_xml: str | None
     cur_t = cur = None
     if all(k in sig for k in ("tactor_amp", "tactor_hz", "tactor_env")):
         cur_t, cur, renderer = render_current(rel, get("tactor_amp"), get("tactor_hz"),
-                                              get("tactor_env"))
+                                              get("tactor_env"), config=_session_config(meta))
     d_cm = h_cm = None
     d_label, h_label = "displacement D from the end bin", "height H above the force plate"
     if "object_pos" in sig:
@@ -300,9 +401,7 @@ def _trace_data(sig: dict, trial: TrialInfo, meta: dict, model_xml: str | None
     if cx is not None and side is not None:
         cx = np.where(side > 0, cx, np.nan)
 
-    def events(name):
-        x = get(name)
-        return rel[np.nan_to_num(x) > 0] if x is not None else np.zeros(0)
+    fast_s, slow_s, slips_from = _slip_events(sig, rel, meta)
     success = float(rel[-1]) if trial.completed else None
     if trial.completed and finite(trial.duration_s) and trial.duration_s <= rel[-1] + 1e-6:
         success = float(trial.duration_s)
@@ -312,9 +411,9 @@ def _trace_data(sig: dict, trial: TrialInfo, meta: dict, model_xml: str | None
         aperture_mm=None if ap is None else 1000 * ap,
         pressure_v=get("pressure"), contact_side=side, contact_x=cx,
         current_t=cur_t, current_a=cur, displacement_cm=d_cm, height_cm=h_cm,
-        fast_slip_s=events("fast_slip"), slow_slip_s=events("slow_slip"),
+        fast_slip_s=fast_s, slow_slip_s=slow_s,
         success_s=success, p_grasp_v=_p_grasp(meta), d_label=d_label, h_label=h_label)
-    return data, renderer
+    return data, renderer, slips_from
 
 
 def _scene_section(model_xml: str | None, figdir: Path, notes: list[str]) -> str:
@@ -544,18 +643,23 @@ def _pct(x) -> str:
 
 def _survey_table(items: dict[str, dict]) -> str:
     rows = []
-    paper_lut = {k.lower(): v for k, v in PAPER_SURVEY.items()}
-    footnote = False
+    paper_lut = {k.lower().replace("usage of ", ""): v for k, v in PAPER_SURVEY.items()}
+    footnote = transformed = False
     for name, e in items.items():
         kind, res = T._survey_test(e)
-        cells = [str(e.get("label", name))]
+        label = T.item_label(name)
+        transform = str(e.get("transform", "none"))
+        if transform not in ("none", ""):
+            label += f" ({transform})"
+            transformed = True
+        cells = [label, str(e.get("n", ""))]
         for cond in ("standard", "tactile"):
-            if finite(e.get(f"mean_{cond}")):
-                cells += [T.fmt_stat_value(e[f"mean_{cond}"]),
-                          T.fmt_stat_value(e.get(f"se_{cond}"))]
-            elif finite(e.get(f"median_{cond}")):
-                cells += [T.fmt_stat_value(e[f"median_{cond}"]) + " ᵃ",
-                          T.fmt_stat_value(e.get(f"iqr_{cond}")) + " ᵇ"]
+            g = T.survey_summary(e, cond)
+            if finite(g.get("mean")):
+                cells += [T.fmt_stat_value(g["mean"]), T.fmt_stat_value(g.get("se"))]
+            elif finite(g.get("median")):
+                cells += [T.fmt_stat_value(g["median"]) + " ᵃ",
+                          T.fmt_stat_value(g.get("iqr")) + " ᵇ"]
                 footnote = True
             else:
                 cells += ["NA", "NA"]
@@ -563,13 +667,17 @@ def _survey_table(items: dict[str, dict]) -> str:
             cells += [T.survey_statistic(kind, res), T.fmt_p(res["pvalue"]).removeprefix("p "),
                       T.fmt_num(res.get("r"))]
         else:
-            cells += ["not computable", "", ""]
-        pp = paper_lut.get(str(e.get("label", name)).replace("_", " ").lower())
+            reason = (e.get(kind) or {}).get("not_computable", "") if isinstance(
+                e.get(kind), dict) else ""
+            cells += ["not computable" + (f": {reason}" if reason else ""), "", ""]
+        pp = paper_lut.get(name.replace("_", " ").lower().replace("usage of ", ""))
         cells.append(f"{pp[4]}, p = {pp[5]}" if pp else "—")
         rows.append(cells)
-    html_table = H.table(["item", "standard mean", "SE", "tactile mean", "SE", "statistic", "p",
-                          "r", "paper"], rows)
+    out = H.table(["item", "n", "standard mean", "SE", "tactile mean", "SE", "statistic",
+                   "p", "r", "paper"], rows)
     if footnote:
-        html_table += H.note("ᵃ median reported; ᵇ interquartile range reported.")
-    return html_table
-
+        out += H.note("ᵃ median reported; ᵇ interquartile range reported (Wilcoxon items).")
+    if transformed:
+        out += H.note("Items marked log/log1p were tested on the transformed ratings; the "
+                      "summaries are of the raw ratings.")
+    return out

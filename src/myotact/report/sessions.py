@@ -106,6 +106,8 @@ class SessionFile:
             if not isinstance(node, h5py.Group):
                 continue
             a = node.attrs
+            if "_committed" in a and not bool(_plain(a["_committed"])):
+                continue  # a trial the writer did not finish (SessionWriter's marker)
 
             def num(key, default=np.nan):
                 try:

@@ -136,8 +136,9 @@ def _compute_stats(participants: pd.DataFrame, folder: StudyFolder) -> dict | No
         folder.notes.append("stats.json is missing and myotact.stats.analyse is not available "
                             "in this build: the statistics are not shown.")
         return None
+    survey = folder.path / "survey.csv"
     try:
-        result = analyse(participants)
+        result = analyse(participants, survey=survey if survey.is_file() else None)
     except Exception as exc:  # a user's data set the statistics could not analyse
         folder.notes.append(f"stats.json is missing and the statistics could not be computed "
                             f"from participants.csv: {exc}")
@@ -145,8 +146,10 @@ def _compute_stats(participants: pd.DataFrame, folder: StudyFolder) -> dict | No
     stats = result.to_dict() if hasattr(result, "to_dict") else dict(result)
     out = folder.path / "stats.json"
     out.write_text(json.dumps(stats, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    folder.notes.append("stats.json was missing; it was computed from participants.csv "
-                        "with myotact.stats.analyse (default permutations and seed) and written.")
+    folder.notes.append("stats.json was missing; it was computed from participants.csv" +
+                        (" and survey.csv" if survey.is_file() else "") +
+                        " with myotact.stats.analyse (default permutations and seed) and "
+                        "written.")
     return stats
 
 

@@ -54,39 +54,25 @@ def render_integrated_phase(t_tick: np.ndarray, amp_a: np.ndarray, hz: np.ndarra
 
 
 def render_current(t_tick: np.ndarray, amp_a: np.ndarray, hz: np.ndarray, env: np.ndarray,
-                   rate_hz: float = DEFAULT_RATE_HZ) -> tuple[np.ndarray, np.ndarray, str]:
-    """Render with the control package's synthesiser if it is there, else here.
+                   rate_hz: float = DEFAULT_RATE_HZ, config=None
+                   ) -> tuple[np.ndarray, np.ndarray, str]:
+    """Render with the control package's synthesiser if this build has it, else here.
 
+    ``config`` (a myotact Config, e.g. the session's) sets the synthesiser's safety limits.
     Returns ``(t, current_a, how)`` where ``how`` names the renderer used.
     """
-    synth = _control_synth(rate_hz)
-    if synth is not None:
-        try:
-            current = np.asarray(synth(np.asarray(amp_a, float), np.asarray(hz, float),
-                                       np.asarray(env, float)), dtype=float)
-            sub = current.shape[0] // max(1, len(t_tick))
-            if sub >= 1 and current.shape[0] == sub * len(t_tick):
-                t = t_tick[0] + np.arange(current.shape[0]) / float(rate_hz)
-                return t, current, "myotact.control.TactorSynth"
-        except Exception:  # an API we do not know: fall back to our own rendering
-            pass
-    t, current = render_integrated_phase(t_tick, amp_a, hz, env, rate_hz)
-    return t, current, "integrated-phase rendering (myotact.report.tactor)"
-
-
-def _control_synth(rate_hz: float):
-    """A callable (amp, hz, env) → current from ``myotact.control.TactorSynth``, or None."""
     try:
-        from myotact.control import TactorSynth  # noqa: PLC0415 (optional, other branch)
+        from myotact.control import TactorSynth
     except ImportError:
-        return None
-    for make in (lambda: TactorSynth(rate_hz=rate_hz), lambda: TactorSynth(rate_hz)):
+        TactorSynth = None
+    if TactorSynth is not None:
         try:
-            synth = make()
-        except TypeError:
-            continue
-        for method in ("render_block", "render", "process"):
-            fn = getattr(synth, method, None)
-            if callable(fn):
-                return fn
-    return None
+            synth = TactorSynth(config, render_hz=rate_hz)
+            current = np.asarray(synth.render(amp_a, hz, env), dtype=float)
+        except (TypeError, ValueError, AttributeError):
+            current = None
+        if current is not None and current.size == synth.samples_per_tick * len(t_tick):
+            t = t_tick[0] + np.arange(current.size) / float(rate_hz)
+            return t, current, f"myotact.control.TactorSynth at {rate_hz / 1000:g} kHz"
+    t, current = render_integrated_phase(t_tick, amp_a, hz, env, rate_hz)
+    return t, current, f"integrated-phase rendering at {rate_hz / 1000:g} kHz"

@@ -87,7 +87,7 @@ def test_entry(stats: dict | None, section: str, key: str | None = None,
         return None, "not in stats.json"
     missing = [k for k in need if not finite(node.get(k))]
     if missing:
-        reason = node.get("reason") or node.get("error") or node.get("note") or \
+        reason = node.get("not_computable") or node.get("reason") or node.get("error") or \
             f"no finite {', '.join(missing)}"
         return None, f"not computable: {reason}"
     return node, ""
@@ -266,27 +266,36 @@ def _welch_sentences(stats: dict, metric: str) -> list[str]:
 
 # --------------------------------------------------------------------------- survey
 def survey_items(survey) -> dict[str, dict]:
-    """Survey items of stats.json's ``survey`` (a mapping item → result, possibly nested in
-    ``items``); entries that are not mappings are ignored."""
+    """Survey items of stats.json's ``survey``: ``{"items": {item: result}}`` as written by
+    myotact.stats (a bare mapping item → result is accepted too)."""
     if not isinstance(survey, dict):
         return {}
     items = survey.get("items", survey)
-    if isinstance(items, list):
-        items = {str(e.get("item", e.get("name", i))): e for i, e in enumerate(items)
-                 if isinstance(e, dict)}
-    return {k: v for k, v in items.items() if isinstance(v, dict)} if isinstance(items, dict) \
-        else {}
+    return {str(k): v for k, v in items.items() if isinstance(v, dict)} \
+        if isinstance(items, dict) else {}
 
 
 def _survey_test(entry: dict) -> tuple[str, dict | None]:
-    """(kind, result) where kind is 'welch' or 'wilcoxon'."""
-    for kind in ("welch", "wilcoxon"):
-        sub = entry.get(kind)
-        if isinstance(sub, dict) and finite(sub.get("pvalue")):
-            return kind, sub
-    test = str(entry.get("test", entry.get("method", ""))).lower()
-    kind = "wilcoxon" if "wilcox" in test else "welch"
-    return kind, entry if finite(entry.get("pvalue")) else None
+    """(kind, result) of an item, kind 'welch' or 'wilcoxon'; result None if not computable."""
+    kind = str(entry.get("test", "welch")).lower()
+    kind = "wilcoxon" if "wilcox" in kind else "welch"
+    sub = entry.get(kind)
+    if isinstance(sub, dict) and finite(sub.get("pvalue")) and finite(sub.get("statistic")):
+        return kind, sub
+    return kind, None
+
+
+def survey_summary(entry: dict, cond: str) -> dict:
+    """The Table-I summary of one group: keys n, mean, se, median, iqr (those present)."""
+    summary = entry.get("summary")
+    if isinstance(summary, dict) and isinstance(summary.get(cond), dict):
+        return summary[cond]
+    return {k: entry[f"{k}_{cond}"] for k in ("mean", "se", "median", "iqr")
+            if f"{k}_{cond}" in entry}
+
+
+def item_label(name: str) -> str:
+    return name.replace("_", " ").strip().capitalize()
 
 
 def survey_sentences(survey) -> list[str]:
@@ -307,24 +316,24 @@ def survey_sentences(survey) -> list[str]:
         sig = [(n, l) for n, l in levene if significant(l["pvalue"])]
         if not sig:
             fmax = max(l["statistic"] for _, l in levene)
-            df = levene[0][1]
+            dfs = {(fmt_df(l.get("df1")), fmt_df(l.get("df2"))) for _, l in levene}
+            df_txt = "F({},{})".format(*dfs.pop()) if len(dfs) == 1 else "F"
             out.append(f"No differences in variances of the ratings from the survey were found "
-                       f"between groups (all F({fmt_df(df.get('df1'))},{fmt_df(df.get('df2'))}) "
-                       f"≤ {fmt_num(fmax)}, p ≥ 0.05).")
+                       f"between groups ({df_txt} ≤ {fmt_num(fmax)}, all p ≥ 0.05).")
         else:
             out.append("The variances of the ratings differed between groups for " +
-                       ", ".join(f"{n.lower()} ({levene_clause(l)}, {fmt_p(l['pvalue'])})"
-                                 for n, l in sig) + ".")
+                       ", ".join(f"{item_label(n).lower()} ({levene_clause(l)}, "
+                                 f"{fmt_p(l['pvalue'])})" for n, l in sig) + ".")
     if tests:
         sig = [(n, k, r) for n, k, r in tests if significant(r["pvalue"])]
         if not sig:
-            out.append("No significant differences were found between the conditions for any "
-                       "of the rating questions.")
+            out.append("In addition, no significant differences were found between the "
+                       "conditions for any of the rating questions.")
         else:
             out.append("Significant differences between the conditions were found for " +
-                       ", ".join(f"{n.lower()} ({survey_statistic(k, r)}, {fmt_p(r['pvalue'])})"
-                                 for n, k, r in sig) + ".")
-        out.append("Table I summarises these statistics.")
+                       ", ".join(f"{item_label(n).lower()} ({survey_statistic(k, r)}, "
+                                 f"{fmt_p(r['pvalue'])})" for n, k, r in sig) + ".")
+        out.append("See Table I for a summary of these statistics.")
     return out
 
 
