@@ -21,3 +21,11 @@ def built_study(tmp_path_factory):
 def study(tmp_path):
     """A fresh study folder (with sessions) for tests that change it."""
     return make_study(tmp_path / "study")
+
+
+@pytest.fixture
+def tables_only(tmp_path):
+    """A study folder with tables and stats but no recordings (fast: no traces, no render)."""
+    root = make_study(tmp_path / "study", sessions={})
+    (root / "sessions").rmdir()
+    return root

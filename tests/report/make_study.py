@@ -29,10 +29,10 @@ OBJECT_HALF_LEN = 0.06
 START_XY = np.array([0.0, 0.0])
 END_XY = np.array([0.175, 0.0])
 CONFIG_TOML = """[reflex]
-p_grasp_v = 0.45
-k_per_v = 0.8
-q_fast_v_per_s = -5.0
-p_slow_v = -0.2
+p_grasp_v = 1.0
+k_per_v = 1.0
+q_fast_v_per_s = -20.0
+p_slow_v = -0.3
 [feedback]
 amplitude_a = 0.5
 carrier_hz = 250.0
@@ -89,6 +89,11 @@ def pressure_v(force_n: np.ndarray) -> np.ndarray:
     return 5.0 * 1e3 / (1e3 + r_s)
 
 
+def _pressure_scalar(force_n: float) -> float:
+    r_s = min(1e6, 1e4 / max(force_n, 1e-9))
+    return 5.0 * 1e3 / (1e3 + r_s)
+
+
 def simulate_trial(rng: np.random.Generator, tactile: bool, success: bool) -> dict:
     """One trial's recorded signals (1 kHz) and attributes."""
     speed = rng.uniform(0.85, 1.15)
@@ -128,16 +133,16 @@ def simulate_trial(rng: np.random.Generator, tactile: bool, success: bool) -> di
     a, f = 0.06, 0.0
     pulse_until = -1.0
     grasp_onset = None
-    k_per_v, p_g = 0.8, 0.45
+    k_per_v, p_g = 1.0, 1.0
     for k in range(n):
         tk = t[k]
-        if tactile and abs(tk - t_slip) < TICK_S / 2:
+        if tactile and abs(tk - (t_slip + 0.003)) < TICK_S / 2:   # detected 3 ms into the drop
             fast[k] = 1
             pulse_until = tk + 0.060
         if tactile and tk < pulse_until:
             u_c[k], u_o[k] = 1.0, 0.0
         elif tactile and f > 0:
-            p = pressure_v(f)
+            p = _pressure_scalar(f)
             if p >= p_g and side[k] == 1:
                 u_c[k] *= np.exp(-k_per_v * p)
         motor = u_c[k] - u_o[k]
@@ -150,8 +155,8 @@ def simulate_trial(rng: np.random.Generator, tactile: bool, success: bool) -> di
             f = max(0.0, f - 200.0 * TICK_S)
         if not success and tk >= t_drop:
             f = 0.0
-        if abs(tk - t_slip) < 0.025 and not (not success and tk >= t_drop):
-            f *= 0.985                           # the fast slip: force drops over 25 ms
+        if 0 <= tk - t_slip < 0.012 and not (not success and tk >= t_drop):
+            f *= 0.97                            # the fast slip: force drops 30 % in 12 ms
         a = a - 0.3 * motor * TICK_S
         a = float(np.clip(a, 0.0205 if (side[k] == 1 and tk >= contacts[-1][0] and
                                           (success or tk < t_drop)) else 0.005, 0.10))
@@ -198,7 +203,7 @@ def simulate_trial(rng: np.random.Generator, tactile: bool, success: bool) -> di
             else:
                 onset = t[k] if onset is None else onset
                 env[k] = abs(np.sin(2 * np.pi * 4.75 * (t[k] - onset)))
-                p = pressure_v(force[k])
+                p = _pressure_scalar(force[k])
                 if p >= p_g:
                     grasp_onset = t[k] if grasp_onset is None else grasp_onset
                     hz[k] = max(150.0, 250.0 - 100.0 * (t[k] - grasp_onset) / 2.0)
@@ -249,25 +254,30 @@ def write_session(path: Path, participant: str, condition: str, seed: int, trial
 
 
 def make_study(root: Path, *, sessions: dict[str, tuple[str, list[bool]]] | None = None,
-               stats: bool = True, seed: int = 7) -> Path:
+               stats: bool = True, seed: int = 7, slip_datasets: bool = True) -> Path:
     """A study folder in ``root``; ``sessions`` maps participant → (condition, successes)."""
     root.mkdir(parents=True, exist_ok=True)
+    (root / "sessions").mkdir(exist_ok=True)
     shutil.copy(DATA / "example_study.csv", root / "participants.csv")
     if stats:
         shutil.copy(DATA / "example_stats.json", root / "stats.json")
     if sessions is None:
         sessions = {"T01": ("tactile", [True, False]), "T02": ("tactile", [True]),
-                    "S01": ("standard", [False, True])}
+                    "S01": ("standard", [True])}
     rng = np.random.default_rng(seed)
     rows = ["participant,condition,trial,score,time_remaining,look_away,exploration_rate,"
             "fast_slip_rate,completed,duration_s"]
     for pid, (cond, successes) in sessions.items():
         trials = [simulate_trial(rng, cond == "tactile", ok) for ok in successes]
+        fast_counts = [int(tr["signals"]["fast_slip"].sum()) for tr in trials]
+        if not slip_datasets:   # as myotact.study records: no slip datasets, only pressure
+            for tr in trials:
+                del tr["signals"]["fast_slip"], tr["signals"]["slow_slip"]
         write_session(root / "sessions" / f"{pid}.h5", pid, cond, seed, trials)
         for i, tr in enumerate(trials):
             a = tr["attrs"]
             n_contacts = 4
-            fast = int(tr["signals"]["fast_slip"].sum())
+            fast = fast_counts[i]
             rows.append(f"{pid},{cond},{i},{a['score']:.4f},{a['time_remaining']:.1f},"
                         f"{rng.uniform(0.05, 0.3):.3f},{n_contacts / a['duration_s']:.4f},"
                         f"{fast / a['duration_s']:.4f},{str(a['completed']).lower()},"

@@ -111,6 +111,19 @@ def test_representative_trial_is_a_successful_tactile_trial_with_a_slip(built_st
     assert "Fast slips (1)" in text
 
 
+def test_slips_are_detected_offline_when_not_recorded(tmp_path):
+    """Recordings of myotact.study hold the pressure but no slip datasets: the report marks the
+    slips found by the control package's offline detector in the recorded pressure."""
+    pytest.importorskip("myotact.control")
+    from make_study import make_study
+    root = make_study(tmp_path / "s", sessions={"T01": ("tactile", [True])},
+                      slip_datasets=False)
+    text = _plain(_html(build_report(root)))
+    assert "slips detected offline in the recorded pressure (myotact.control.detect_slips)" \
+        in text
+    assert "Fast slips (1)" in text
+
+
 def test_no_sessions_folder_degrades_with_a_note(study):
     shutil.rmtree(study / "sessions")
     html = _html(build_report(study))
@@ -128,7 +141,8 @@ def test_study_without_a_tactile_trial_omits_the_traces(tmp_path):
     assert not (root / "figures" / FIGURE_NAMES["traces"]).exists()
 
 
-def test_missing_values_and_missing_stats_do_not_crash(study):
+def test_missing_values_and_missing_stats_do_not_crash(tables_only):
+    study = tables_only
     (study / "stats.json").unlink()
     p = study / "participants.csv"
     lines = p.read_text().splitlines()
@@ -165,9 +179,10 @@ def test_rendering_impossible_is_a_note(study, monkeypatch):
     assert not (study / "figures" / FIGURE_NAMES["scene"]).exists()
 
 
-def test_survey_table_i_from_the_real_statistics(study):
+def test_survey_table_i_from_the_real_statistics(tables_only):
     """stats.json written by myotact.stats.analyse with a survey (data/survey_example_study.csv,
     a copy of the stats engineer's fixture tests/r/fixtures/survey_example_study.csv)."""
+    study = tables_only
     stats_mod = pytest.importorskip("myotact.stats")
     import pandas as pd
     from pathlib import Path
@@ -196,7 +211,8 @@ def test_survey_table_i_from_the_real_statistics(study):
         assert "Significant differences between the conditions were found for" in text
 
 
-def test_analyse_is_used_when_stats_json_is_missing(study):
+def test_analyse_is_used_when_stats_json_is_missing(tables_only):
+    study = tables_only
     pytest.importorskip("myotact.stats")
     (study / "stats.json").unlink()
     text = _plain(_html(build_report(study)))
@@ -216,14 +232,16 @@ def test_analyse_is_used_when_stats_json_is_missing(study):
      r"participants\.csv: missing column\(s\) time_remaining"),
     (lambda s: "", r"participants\.csv: the file is empty"),
 ])
-def test_malformed_participants_csv_is_a_clear_error(study, edit, message):
+def test_malformed_participants_csv_is_a_clear_error(tables_only, edit, message):
+    study = tables_only
     p = study / "participants.csv"
     p.write_text(edit(p.read_text()))
     with pytest.raises(ReportError, match=message):
         build_report(study)
 
 
-def test_malformed_stats_json_names_the_line(study):
+def test_malformed_stats_json_names_the_line(tables_only):
+    study = tables_only
     (study / "stats.json").write_text('{"levene": {\n  "score": oops}\n}')
     with pytest.raises(ReportError, match=r"stats\.json, line 2, column \d+: not valid JSON"):
         build_report(study)
@@ -237,10 +255,12 @@ def test_not_a_study_folder(tmp_path):
         build_report(tmp_path / "empty")
 
 
-def test_not_computable_entry_is_shown_with_its_reason(study):
+def test_not_computable_entry_is_shown_with_its_reason(tables_only):
+    study = tables_only
     stats = json.loads((study / "stats.json").read_text())
-    stats["levene"]["look_away"] = {"n": 3, "reason": "group tactile has fewer than two "
-                                                      "participants with look_away"}
+    # the form myotact.stats writes for a test it could not compute
+    stats["levene"]["look_away"] = {"n": 3, "not_computable": "group tactile has fewer than "
+                                                              "two participants with look_away"}
     (study / "stats.json").write_text(json.dumps(stats))
     text = _plain(_html(build_report(study)))
     assert "not computable: group tactile has fewer than two participants" in text
@@ -248,9 +268,9 @@ def test_not_computable_entry_is_shown_with_its_reason(study):
 
 
 # --------------------------------------------------------------------------- CLI
-def test_cli_report(study):
+def test_cli_report(tables_only):
+    study = tables_only
     from myotact.cli import main
-    shutil.rmtree(study / "sessions")
     result = CliRunner().invoke(main, ["report", str(study)])
     assert result.exit_code == 0, result.output
     assert result.output.strip().endswith("report.html")

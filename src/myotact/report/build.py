@@ -47,6 +47,8 @@ def build_report(study_dir: Path | str) -> Path:
     folder = load_study(study_dir)
     figdir = folder.path / "figures"
     figdir.mkdir(exist_ok=True)
+    for name in FIGURE_NAMES.values():      # a figure not drawn this time must not linger
+        (figdir / name).unlink(missing_ok=True)
     notes = list(folder.notes)
     body: list[str] = [_header(folder)]
     sections: list[tuple[str, str, list[str]]] = []
@@ -75,8 +77,8 @@ def build_report(study_dir: Path | str) -> Path:
             f"marked ({H.esc(trace.slips_from)}); the dotted line is the time of success.")
         fig3.append(H.figure(png, "Traces of a representative tactile trial", caption))
     else:
-        fig3.append(H.note("Trial traces omitted: " + notes[-1] if notes else
-                           "Trial traces omitted."))
+        why_not = [n for n in notes if n.startswith("Trial traces omitted")]
+        fig3.append(H.note(why_not[-1] if why_not else "Trial traces omitted."))
     model_xml = trace.model_xml if trace is not None else _any_model_xml(folder)
     fig3.append(_scene_section(model_xml, figdir, notes))
     sections.append(("fig3", "Fig. 3 — A representative trial", fig3))

@@ -70,6 +70,22 @@ class TraceData:
     title: str = ""
 
 
+def _plot_waveform(ax, t: np.ndarray, y: np.ndarray, color: str, bins: int = 2400) -> None:
+    """A carrier waveform: drawn sample by sample when short, else as its min–max envelope per
+    bin (an oscilloscope's peak-detect view; at a few ms per pixel it looks the same and draws
+    in a fraction of the time)."""
+    if y.size <= 4 * bins:
+        ax.plot(t, y, color=color, lw=0.4)
+        return
+    per = y.size // bins
+    m = per * bins
+    yb = y[:m].reshape(bins, per)
+    tb = t[:m].reshape(bins, per)[:, 0]
+    ax.fill_between(tb, yb.min(axis=1), yb.max(axis=1), step="post", color=color, lw=0,
+                    alpha=0.9)
+    ax.plot(t[m:], y[m:], color=color, lw=0.4)
+
+
 def traces_figure(d: TraceData) -> Figure:
     """The paper's Fig. 3: u_c, a, p, x, I, D and H of one trial; slips and success marked."""
     with _apply_rc():
@@ -129,7 +145,7 @@ def traces_figure(d: TraceData) -> Figure:
                 ax.set_ylabel("contact\n$x$ (0–1)")
                 ax.legend(loc="upper left", ncols=2, frameon=False)
             elif row == "I":
-                ax.plot(d.current_t, d.current_a, color="#922b21", lw=0.3)
+                _plot_waveform(ax, d.current_t, d.current_a, color="#922b21")
                 ax.set_ylabel("tactor\n$I$ (A)")
                 lim = max(0.05, float(np.nanmax(np.abs(d.current_a), initial=0)) * 1.1)
                 ax.set_ylim(-lim, lim)

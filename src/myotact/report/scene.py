@@ -94,16 +94,18 @@ def render_frame(model_xml: str) -> tuple[np.ndarray | None, str]:
     return None, "; ".join(reasons)
 
 
-def _camera(model):
-    """The scene's first named camera, else a free camera framing the whole scene."""
+def _camera(model, data):
+    """A free camera framing every body of the scene (world excluded), from the front-left and
+    above, so the start bin is on the left and the hand in view whatever cameras the model has."""
     import mujoco
-    if model.ncam > 0:
-        return 0
     cam = mujoco.MjvCamera()
-    mujoco.mjv_defaultFreeCamera(model, cam)
-    cam.azimuth = 135.0
-    cam.elevation = -25.0
-    cam.distance = max(0.35, 1.2 * float(model.stat.extent))
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    pts = np.asarray(data.xpos[1:]) if model.nbody > 1 else np.zeros((1, 3))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    cam.lookat[:] = (lo + hi) / 2
+    cam.distance = 1.5 * float(np.linalg.norm(hi - lo)) + 0.1
+    cam.azimuth = 65.0
+    cam.elevation = -22.0
     return cam
 
 
@@ -117,7 +119,7 @@ def _worker(xml_path: str, out_path: str) -> int:
     width = min(WIDTH, int(model.vis.global_.offwidth))
     height = min(HEIGHT, int(model.vis.global_.offheight))
     with mujoco.Renderer(model, height=height, width=width) as renderer:
-        renderer.update_scene(data, camera=_camera(model))
+        renderer.update_scene(data, camera=_camera(model, data))
         rgb = renderer.render()
     np.save(out_path, np.ascontiguousarray(rgb))
     return 0
