@@ -247,6 +247,17 @@ def test_malformed_stats_json_names_the_line(tables_only):
         build_report(study)
 
 
+def test_stats_json_of_the_wrong_shape(tables_only):
+    stats = json.loads((tables_only / "stats.json").read_text())
+    stats["welch"]["score"] = [1, 2]
+    (tables_only / "stats.json").write_text(json.dumps(stats))
+    with pytest.raises(ReportError, match=r'stats\.json: "welch"\."score" is list'):
+        build_report(tables_only)
+    (tables_only / "stats.json").write_text("[1, 2]")
+    with pytest.raises(ReportError, match="expected a JSON object at the top level"):
+        build_report(tables_only)
+
+
 def test_not_a_study_folder(tmp_path):
     with pytest.raises(ReportError, match="no such study folder"):
         build_report(tmp_path / "nope")

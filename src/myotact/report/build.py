@@ -666,14 +666,15 @@ def _survey_table(items: dict[str, dict]) -> str:
             else:
                 cells += ["NA", "NA"]
         if res is not None:
-            cells += [T.survey_statistic(kind, res), T.fmt_p(res["pvalue"]).removeprefix("p "),
+            cells += [T.survey_statistic(kind, res),
+                      T.fmt_p(res["pvalue"]).removeprefix("p = ").removeprefix("p "),
                       T.fmt_num(res.get("r"))]
         else:
             reason = (e.get(kind) or {}).get("not_computable", "") if isinstance(
                 e.get(kind), dict) else ""
             cells += ["not computable" + (f": {reason}" if reason else ""), "", ""]
         pp = paper_lut.get(name.replace("_", " ").lower().replace("usage of ", ""))
-        cells.append(f"{pp[4]}, p = {pp[5]}" if pp else "—")
+        cells.append(f"{pp[4]}, p = {pp[5]:.2f}" if pp else "—")
         rows.append(cells)
     out = H.table(["item", "n", "standard mean", "SE", "tactile mean", "SE", "statistic",
                    "p", "r", "paper"], rows)

@@ -48,13 +48,13 @@ PAPER_LEVENE: dict[str, tuple[float, int, int]] = {
     "exploration_rate": (0.40, 1, 13),
     "fast_slip_rate": (0.37, 1, 12),
 }
-PAPER_WELCH: dict[str, tuple[float, float, str]] = {
-    # metric: (t, df, r as printed)
-    "score": (-1.85, 7.30, "> 0.5"),
-    "time_remaining": (-0.45, 7.61, "0.16"),
-    "look_away": (0.17, 11.94, "0.04"),
-    "exploration_rate": (-1.81, 12.8, "0.45"),
-    "fast_slip_rate": (0.53, 8.9, "0.17"),
+PAPER_WELCH: dict[str, tuple[str, str, str]] = {
+    # metric: (t, df, r) as printed
+    "score": ("-1.85", "7.30", "> 0.5"),
+    "time_remaining": ("-0.45", "7.61", "0.16"),
+    "look_away": ("0.17", "11.94", "0.04"),
+    "exploration_rate": ("-1.81", "12.8", "0.45"),
+    "fast_slip_rate": ("0.53", "8.9", "0.17"),
 }
 #: MANOVA of (score, time remaining): Hotelling–Lawley trace T = 1.9, F(2,13) = 12.56, p < 0.001.
 PAPER_MANOVA = {"statistic": "hotelling_lawley", "T": 1.9, "F": 12.56, "df1": 2, "df2": 13,

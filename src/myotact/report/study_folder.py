@@ -129,6 +129,26 @@ def read_json(path: Path) -> dict:
     return data
 
 
+#: Sections of stats.json (SYSTEM.md §9) and whether each maps names to results.
+_STATS_SECTIONS = ("levene", "manova", "lda", "welch", "wilcoxon", "np_manova", "survey")
+
+
+def check_stats_layout(stats: dict, path: Path) -> None:
+    """Each §9 section present must be a JSON object (of objects, for the per-metric ones)."""
+    for key in _STATS_SECTIONS:
+        if key not in stats or stats[key] is None:
+            continue
+        node = stats[key]
+        if not isinstance(node, dict):
+            raise ReportError(f"{path}: \"{key}\" is a {type(node).__name__}, expected an object "
+                              "(the stats.json layout of SYSTEM.md §9)")
+        if key in ("levene", "welch", "wilcoxon", "lda"):
+            for name, entry in node.items():
+                if not isinstance(entry, dict):
+                    raise ReportError(f"{path}: \"{key}\".\"{name}\" is "
+                                      f"{type(entry).__name__} {entry!r}, expected an object")
+
+
 def _compute_stats(participants: pd.DataFrame, folder: StudyFolder) -> dict | None:
     try:
         from myotact.stats import analyse  # the stats engineer's public API
@@ -178,8 +198,11 @@ def load_study(study_dir: Path | str) -> StudyFolder:
         folder.notes.append("trials.csv is missing: per-trial summaries are not shown.")
 
     s_json = path / "stats.json"
-    folder.stats = read_json(s_json) if s_json.is_file() else _compute_stats(
-        folder.participants, folder)
+    if s_json.is_file():
+        folder.stats = read_json(s_json)
+        check_stats_layout(folder.stats, s_json)
+    else:
+        folder.stats = _compute_stats(folder.participants, folder)
     r_json = path / "run.json"
     if r_json.is_file():
         folder.run = read_json(r_json)
