@@ -296,3 +296,43 @@ def test_cli_report_error_exit(tmp_path):
                                                                "PATH": "/usr/bin:/bin"})
     assert proc.returncode != 0
     assert "no such study folder" in proc.stderr
+
+
+# --------------------------------------------------------------------------- with the real pipeline
+def test_report_of_sessions_written_by_the_study_package(tmp_path):
+    """Sessions written by myotact.study's SessionWriter (no slip datasets), tables by its
+    metrics, statistics by myotact.stats: the report of that folder, as `myotact study` makes."""
+    recording = pytest.importorskip("myotact.study.recording")
+    metrics = pytest.importorskip("myotact.study.metrics")
+    stats_mod = pytest.importorskip("myotact.stats")
+    from myotact.config import Config
+    from make_study import CONFIG_TOML, SCENE_XML, simulate_trial
+    cfg = Config.from_toml(CONFIG_TOML)
+    rng = np.random.default_rng(3)
+    root = tmp_path / "study"
+    plan = {"S01": ("standard", [True, True]), "S02": ("standard", [False]),
+            "T01": ("tactile", [True, True]), "T02": ("tactile", [True])}
+    for pid, (cond, successes) in plan.items():
+        w = recording.SessionWriter(root / "sessions" / f"{pid}.h5", pid, cond, 3, cfg,
+                                    model_xml=SCENE_XML)
+        w.write_calibration({"offset_flexor": -0.01, "offset_extensor": -0.01})
+        for i, ok in enumerate(successes):
+            tr = simulate_trial(rng, cond == "tactile", ok)
+            signals = {k: v for k, v in tr["signals"].items()
+                       if k not in ("fast_slip", "slow_slip")}
+            w.write_trial(i, tr["attrs"], signals, tr["t"])
+        w.finish(simulated_s=1.0, steps=1000)
+    trials, participants = metrics.study_tables(sorted((root / "sessions").glob("*.h5")))
+    metrics.write_tables(root, trials, participants)
+    (root / "stats.json").write_text(json.dumps(
+        stats_mod.analyse(participants, permutations=99, seed=0).to_dict(), allow_nan=True))
+    html = _html(build_report(root))
+    text = _plain(html)
+    assert (root / "figures" / FIGURE_NAMES["traces"]).is_file()
+    m = re.search(r"participant (T0\d), trial (\d)", text)
+    assert m, "the representative trial is not a tactile one"
+    assert "detected offline in the recorded pressure" in text
+    # the trial picked has a fast slip according to trials.csv
+    row = trials[(trials["participant"] == m.group(1)) & (trials["trial"] == int(m.group(2)))]
+    assert float(row["fast_slip_rate"].iloc[0]) > 0
+    assert (root / "figures" / FIGURE_NAMES["performance"]).is_file()
