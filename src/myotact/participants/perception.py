@@ -119,8 +119,8 @@ class TactorPerception:
             self._amp_peak = amp
             self._side_decided = False
             # per-vibration draw of the frequency change needed to notice the sweep
-            self._sweep_need = p.weber_frequency * math.exp(self._rng.normal(0.0, 0.25)) / max(
-                self.r, 0.3)
+            self._sweep_need = p.weber_frequency * math.exp(self._rng.normal(0.0, 0.3)) * math.sqrt(
+                p.learn_rinf / max(self.r, 0.1))
             ev = ("on", t, 0.0)
         elif felt:
             self._mod_max = max(self._mod_max, env_max)
@@ -173,10 +173,13 @@ class CuePerception:
         self.stall = False          # hand perceived as stalled (closed on something or fully)
         self.push = False           # pushing against something felt at the wrist
         self.push_dir = np.zeros(3)  # felt direction of the resistance (coarse)
+        self.push_t = -1.0           # percept time of the last push onset
+        self.stall_t = -1.0          # percept time of the last stall onset
         self._stall_raw = False
         self._push_raw = False
         self._stall_missed = False
         self._push_thr = params.wrist_force_threshold_n
+        self._f_base = None          # the load one is used to (hand weight): adapts in ~1 s
 
     def update(self, t: float, stalled: bool, wrist_force_n: np.ndarray) -> None:
         p = self.p
@@ -188,7 +191,14 @@ class CuePerception:
         elif not stalled and self._stall_raw:
             self._stall_raw = False
             self._delay.append((t + p.stall_delay_s, ("stall", False)))
-        f = float(np.linalg.norm(wrist_force_n))
+        wf = np.asarray(wrist_force_n, float)
+        if self._f_base is None:
+            self._f_base = wf.copy()
+        dev = wf - self._f_base
+        # a person feels a change of load, not the steady weight of the hand
+        self._f_base += 0.01 * dev if not self._push_raw else 0.002 * dev
+        wrist_force_n = dev
+        f = float(np.linalg.norm(dev))
         if not self._push_raw and f > self._push_thr:
             self._push_raw = True
             direction = wrist_force_n / max(f, 1e-9)
@@ -201,9 +211,12 @@ class CuePerception:
         while self._delay and self._delay[0][0] <= t:
             _, (kind, val) = self._delay.popleft()
             if kind == "stall":
+                if val and not self.stall:
+                    self.stall_t = t
                 self.stall = val
             elif val is None:
                 self.push = False
             else:
                 self.push = True
+                self.push_t = t
                 self.push_dir = val

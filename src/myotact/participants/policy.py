@@ -164,12 +164,13 @@ class Policy:
     """One participant's behaviour in one trial (create per trial)."""
 
     def __init__(self, params: PolicyParams, know: TaskKnowledge, rng: np.random.Generator,
-                 intent_for_s, cues: CuePerception):
+                 intent_for_s, cues: CuePerception, reaction_s: float = 0.4):
         self.p = params
         self.k = know
         self.rng = rng
         self.intent_for_s = intent_for_s   # callable: (S_flexor_target, S_extensor_target) → (a_f, a_x)
         self.cues = cues
+        self._reaction = reaction_s
         self.phase = Phase.START
         self.t_phase = 0.0
         self.n_attempts = 0
@@ -187,6 +188,8 @@ class Policy:
         self._load_ref = None
         self._after_rezero = Phase.START
         self._last_t = 0.0
+        self._last_intent_t = -1.0
+        self._rezero_leg = 0
         self._new_belief(first=True)
 
     # -- beliefs ----------------------------------------------------------------------------
@@ -210,9 +213,9 @@ class Policy:
         self._n = n
         self.search_offsets = self._search_pattern()
         self.n_search = 0
-        self.place_belief = (np.asarray(k.place_pos, float)
-                             + (self.belief - np.asarray(k.grasp_pos)) * 0.5
-                             + self.rng.normal(0.0, p.place_sd_m, 3) * np.array([1, 1, 0.3]))
+        self._bin_shift = np.asarray(k.place_pos, float) - np.asarray(k.grasp_pos, float)
+        self._place_err = self.rng.normal(0.0, p.place_sd_m, 3) * np.array([1, 1, 0.3])
+        self.place_belief = np.asarray(k.place_pos, float) + self._place_err
 
     def _search_pattern(self) -> list:
         """Lateral and along-approach offsets tried in turn when nothing is found."""
@@ -258,6 +261,9 @@ class Policy:
         """Reach to the pre-grasp point of the current search position."""
         g = self._approach_goal()
         pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, 0.01])
+        if np.linalg.norm(pre[:2] - self._target[:2]) > 0.08:
+            # a long way: come in from above the pre-grasp point (clear of the bins)
+            pre = pre + np.array([0.0, 0.0, 0.0])
         self._move(t, pre, self.p.reach_speed_m_s if self.n_search == 0 else
                    self.p.approach_speed_m_s * 2.0, self._grasp_quat)
         self._enter(Phase.REACH, t)
@@ -289,7 +295,10 @@ class Policy:
         dt = t - self._last_t if t > self._last_t else self.p.period_s
         self._last_t = t
         p, k = self.p, self.k
-        self.cues.update(t, pr.stalled, pr.wrist_force_n)
+        # the motor's sound stops while flexing: a stall, or the over-grasp reflex easing it off
+        stopped = pr.stalled or (self.phase == Phase.CLOSE and getattr(self, "_close_started", False)
+                                 and t - self.t_phase > 0.3 and abs(pr.finger_speed_m_s) < 0.01)
+        self.cues.update(t, stopped, pr.wrist_force_n)
         done = self._seg_update(t)
         s_f = s_x = 0.0
         felt = tp is not None and tp.felt
@@ -303,7 +312,7 @@ class Policy:
 
         # drift: hand moves although nothing is intended → re-zero
         idle = ph in (Phase.REACH, Phase.APPROACH, Phase.BACKOFF, Phase.LIFT, Phase.TRANSPORT,
-                      Phase.LOWER, Phase.WAIT)
+                      Phase.LOWER, Phase.WAIT) and t - self._last_intent_t > 0.5
         if idle and abs(pr.finger_speed_m_s) > 0.01:
             self._misbehave += dt
         else:
@@ -311,7 +320,9 @@ class Policy:
         if self._misbehave > p.misbehave_s and ph not in (Phase.REZERO, Phase.DONE) and not self._held:
             self._misbehave = 0.0
             self._after_rezero = ph
-            self._move(t, np.asarray(k.rezero_pos, float), p.reach_speed_m_s)
+            up = self._target + np.array([0.0, 0.0, 0.08])
+            self._move(t, up, p.reach_speed_m_s)
+            self._rezero_leg = 0
             self._enter(Phase.REZERO, t)
             ph = Phase.REZERO
 
@@ -341,7 +352,7 @@ class Policy:
                                            (self._off_now()[0] + 0.03 * self._finger_sign(),
                                             self._off_now()[1]))
                 self._failed(t)
-            elif self.cues.push:
+            elif self.cues.push_t > self.t_phase:
                 # bumped into something: stop and close here
                 self._stop_here(pr, back=0.005)
                 self._begin_close(t)
@@ -357,13 +368,22 @@ class Policy:
                     self._begin_close(t)
             else:
                 s_f = p.close_s
-                stall_seen = self.cues.stall or (p.tactile and tp is not None and tp.grasp)
+                stall_seen = (self.cues.stall_t > self.t_phase
+                              or (p.tactile and tp is not None and tp.grasp))
                 if stall_seen and self._stall_t < 0:
                     self._stall_t = t
                 if self._stall_t >= 0 and t - self._stall_t >= p.close_hold_s:
                     s_f = 0.0
+                wait = p.close_hold_s + (self._reaction + 0.1 if p.tactile else 0.0)
+                if self._stall_t >= 0 and t - self._stall_t < wait:
+                    pass
+                elif self._stall_t >= 0:
                     if self._holding(tp):
                         self._held = True
+                        # the object moves with the hand: carry it by the remembered
+                        # start-bin → end-bin displacement from where it was grasped
+                        self.place_belief = (np.asarray(pr.wrist_pos, float)
+                                             + self._bin_shift + self._place_err)
                         self._load_ref = None
                         self._move(t, self._target + np.array([0.0, 0.0, k.lift_m]),
                                    p.transport_speed_m_s)
@@ -391,7 +411,7 @@ class Policy:
                            p.approach_speed_m_s)
                 self._enter(Phase.LOWER, t)
         elif ph == Phase.LOWER:
-            if self.cues.push or done or t - self.t_phase > 3.0:
+            if self.cues.push_t > self.t_phase or done or t - self.t_phase > 3.0:
                 self._target = pr.wrist_pos.copy() + np.array([0.0, 0.0, 0.003])
                 self._seg = None
                 self._enter(Phase.OPEN, t)
@@ -399,7 +419,7 @@ class Policy:
             s_x = p.open_s
             if t - self.t_phase >= p.open_time_s:
                 self._held = False
-                self._move(t, self._target + np.array([0.0, 0.0, 0.08]), p.approach_speed_m_s)
+                self._move(t, self._target + np.array([0.0, 0.0, 0.08]), p.transport_speed_m_s)
                 self._enter(Phase.RETRACT, t)
         elif ph == Phase.RETRACT:
             if done:
@@ -410,6 +430,12 @@ class Policy:
                 self.boost_until = t + 2.0
                 self._new_belief()
                 self._start_attempt(t)
+        elif ph == Phase.REZERO and self._rezero_leg == 0:
+            if done:
+                # lifted clear of the bins: now to the re-zero position behind the plate
+                self._rezero_leg = 1
+                self._move(t, np.asarray(k.rezero_pos, float), p.reach_speed_m_s)
+                self.t_phase = t
         elif ph == Phase.REZERO:
             if done:
                 if t - self.t_phase < 1.0 + p.rezero_travel_s:
@@ -424,6 +450,7 @@ class Policy:
                     self._start_attempt(t)
 
         if s_f > 0 or s_x > 0:
+            self._last_intent_t = t
             noise = 1.0 + p.command_cv * self.rng.standard_normal()
             s_f *= noise
             s_x *= noise

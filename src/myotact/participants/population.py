@@ -236,7 +236,8 @@ class Participant:
         self.tactor = TactorPerception(p.perception, rng, trial=idx, carrier_hz=carrier_hz) \
             if self.tactile else None
         cues = CuePerception(p.perception, rng)
-        self.policy = Policy(p.policy, knowledge, rng, self.intent_for_s, cues)
+        self.policy = Policy(p.policy, knowledge, rng, self.intent_for_s, cues,
+                             reaction_s=p.perception.reaction_s)
         self._action = None
 
     def end_trial(self) -> None:

@@ -65,6 +65,28 @@ class TrialResult:
                 "attempts": int(self.attempts), "fast_slips": int(self.fast_slips)}
 
 
+def scoring_geometry(bench, config=None):
+    """The study's :class:`ScoringGeometry` of this bench's scene (the bench's own
+    ``scoring_geometry()`` when it has one, else from ``bench.geometry``: bins on the force
+    plate, inner sizes = outer − walls)."""
+    from myotact.study.scoring import ScoringGeometry
+    if callable(getattr(bench, "scoring_geometry", None)):
+        return ScoringGeometry.from_bench(bench, getattr(config, "study", None))
+    g = bench.geometry
+    w = float(g.bin_wall_m)
+    sb, eb = np.asarray(g.start_bin_size, float), np.asarray(g.end_bin_size, float)
+    geo = ScoringGeometry(
+        table_z_m=float(g.plate_top_z),
+        start_center_m=tuple(map(float, g.start_bin_centre[:2])),
+        start_inner_m=(sb[0] - 2 * w, sb[1] - 2 * w, sb[2] - w),
+        start_floor_z_m=float(g.start_bin_centre[2]) + w,
+        end_center_m=tuple(map(float, g.end_bin_centre[:2])),
+        end_inner_m=(eb[0] - 2 * w, eb[1] - 2 * w, eb[2] - w),
+        end_floor_z_m=float(g.end_bin_centre[2]) + w,
+        object_length_m=float(g.object_length_m), object_radius_m=float(g.object_diameter_m) / 2)
+    return geo.with_tolerances(config) if config is not None else geo
+
+
 def task_knowledge(bench):
     """What the participant knows of the task before the trial: the bench's nominal layout."""
     from myotact.participants.policy import TaskKnowledge
@@ -116,24 +138,6 @@ def calibrate_participant(participant, config, window_s: float | None = None,
         return cal
 
 
-class _EmgFeed:
-    """The participant's sEMG of the current policy period, one sample per tick."""
-
-    __slots__ = ("block", "i")
-
-    def __init__(self):
-        self.block = np.zeros((1, 2))
-        self.i = 0
-
-    def __call__(self):
-        b = self.block[self.i]
-        self.i += 1
-        return float(b[0]), float(b[1])
-
-    def next_sample(self):
-        return self()
-
-
 def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
               rng: np.random.Generator, scorer=None, trial_index: int | None = None,
               reset: bool = True, record: bool = True, render_current: bool = True
@@ -158,13 +162,12 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
         bench.reset()
     controller.reset()
     if scorer is None:
-        scorer = TrialScorer(ScoringGeometry.from_bench(bench, cfg.study))
+        scorer = TrialScorer(scoring_geometry(bench, cfg))
     else:
         scorer.reset()
     know = task_knowledge(bench)
     participant.begin_trial(know, rng, trial_index, carrier_hz=cfg.feedback.carrier_hz)
-    feed = _EmgFeed()
-    device = BenchDevice(bench, feed)
+    device = BenchDevice(bench, None)
 
     period = max(1, int(round(participant.params.policy.period_s / TICK_S)))
     n_max = int(round(limit_s / TICK_S))
@@ -172,21 +175,29 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
     R = {k: np.zeros(n_max) for k in (
         "emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close", "u_open", "motor",
         "pressure", "contact_raw", "contact_x", "tactor_amp", "tactor_hz", "tactor_env",
-        "aperture", "plate_force")}
+        )}
     side = np.zeros(n_max, np.int8)
     gaze = np.ones(n_max, bool)
     fast = np.zeros(n_max, np.int8)
     slow = np.zeros(n_max, np.int8)
-    obj_pos = np.zeros((n_max, 3))
-    obj_quat = np.zeros((n_max, 4))
     emg_f, emg_x = R["emg_flexor"], R["emg_extensor"]
     amp_a, hz_a, env_a = R["tactor_amp"], R["tactor_hz"], R["tactor_env"]
     rezeros = 0
+    phases = []
     gaze_now = True
     k = 0
     success = False
     step = controller.step
     read, write = device.read, device.write
+    tap = _SensorTap(bench)
+    rows = np.empty((n_max, tap.n))
+    sd = tap.sd
+    io, ip, strip = tap.i_opos, tap.i_pressure, tap.strip
+    score = 0.0
+    r_p, r_c = R["pressure"], R["contact_raw"]
+    r_sf, r_sx, r_uc, r_uo, r_m, r_x = (R["s_flexor"], R["s_extensor"], R["u_close"],
+                                        R["u_open"], R["motor"], R["contact_x"])
+    near = 2.0 / 3.0 - 1e-9
     while k < n_max:
         t = k * TICK_S
         if k % period == 0:
@@ -201,45 +212,42 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
             act = participant.act(pr, a_amp, a_hz, e_lo, e_hi, trial_over=False)
             bench.set_wrist_target(act.wrist_pos, act.wrist_quat)
             gaze_now = act.gaze_on_target
+            phases.append((t, int(participant.policy.phase)))
             if act.rezero and k >= 2000:
                 env = EnvelopeFilter(cfg).process(np.column_stack(
                     (emg_f[k - 2000:k], emg_x[k - 2000:k])))[1000:]
                 controller.rezero(env)
                 rezeros += 1
-            feed.block = participant.emg_block(period)
-            feed.i = 0
+            device.push_emg(participant.emg_block(period))
         frame = read()
         cmd = step(frame)
         write(cmd)
         # recording and scoring (truth: never shown to the participant)
-        tr = bench.truth()
-        pos = _get(tr, "object_pos")
-        quat = _get(tr, "object_quat")
+        rows[k] = sd
         emg_f[k] = frame.emg_flexor
         emg_x[k] = frame.emg_extensor
-        R["pressure"][k] = frame.pressure
-        R["contact_raw"][k] = frame.contact_raw
-        R["s_flexor"][k] = cmd.s_flexor
-        R["s_extensor"][k] = cmd.s_extensor
-        R["u_close"][k] = cmd.u_close
-        R["u_open"][k] = cmd.u_open
-        R["motor"][k] = cmd.motor
+        r_p[k] = frame.pressure
+        r_c[k] = frame.contact_raw
+        r_sf[k] = cmd.s_flexor
+        r_sx[k] = cmd.s_extensor
+        r_uc[k] = cmd.u_close
+        r_uo[k] = cmd.u_open
+        r_m[k] = cmd.motor
         side[k] = cmd.contact_side
-        R["contact_x"][k] = cmd.contact_x
+        r_x[k] = cmd.contact_x
         amp_a[k] = cmd.tactor_amp
         hz_a[k] = cmd.tactor_hz
         env_a[k] = cmd.tactor_env
         fast[k] = cmd.fast_slip
         slow[k] = cmd.slow_slip
         gaze[k] = gaze_now
-        R["aperture"][k] = _get(tr, "aperture_m", "aperture", default=math.nan)
-        R["plate_force"][k] = _get(tr, "plate_force_n", "plate_force", default=math.nan)
-        obj_pos[k] = pos
-        obj_quat[k] = quat
         k += 1
-        _, success = scorer.update(t, pos, _hand_open(tr, know), quat)
-        if success:
-            break
+        # the score can change only while the object is held, or once it is near the end bin
+        hand_open = sd[ip] + sd[strip].sum() < 0.3
+        if score > near or not hand_open:
+            score, success = scorer.update(t, sd[io:io + 3], hand_open, sd[io + 3:io + 7])
+            if success:
+                break
     participant.end_trial()
     n = k
     res = scorer.result
@@ -249,8 +257,11 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
         signals = {name: a[:n].copy() for name, a in R.items()}
         signals["contact_side"] = side[:n].copy()
         signals["gaze_on_target"] = gaze[:n].copy()
-        signals["object_pos"] = obj_pos[:n].copy()
-        signals["object_quat"] = obj_quat[:n].copy()
+        signals["object_pos"] = rows[:n, io:io + 3].copy()
+        signals["object_quat"] = rows[:n, io + 3:io + 7].copy()
+        signals["aperture"] = np.linalg.norm(rows[:n, tap.i_ftip:tap.i_ftip + 3]
+                                             - rows[:n, tap.i_ttip:tap.i_ttip + 3], axis=1)
+        signals["plate_force"] = rows[:n, tap.i_pfz] - tap.tare_z
         env = EnvelopeFilter(cfg).process(np.column_stack((emg_f[:n], emg_x[:n])))
         signals["env_flexor"] = env[:, 0]
         signals["env_extensor"] = env[:, 1]
@@ -268,14 +279,47 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
         fast_slips=int(fast[:n].sum()), slow_slips=int(slow[:n].sum()), rezeros=rezeros,
         attempts=int(participant.policy.n_attempts), condition=participant.condition,
         participant=participant.id, milestone_times_s=tuple(res.milestone_times_s),
-        extra={"look_away": float(1.0 - gaze[:n].mean()) if n else math.nan})
+        extra={"look_away": float(1.0 - gaze[:n].mean()) if n else math.nan,
+               "phases": _transitions(phases)})
+
+
+def _transitions(phases):
+    """(t, phase) at each change of the policy's phase."""
+    out = []
+    for t, ph in phases:
+        if not out or out[-1][1] != ph:
+            out.append((t, ph))
+    return out
+
+
+class _SensorTap:
+    """Fast per-tick access to the bench's motion capture and true sensor forces (recording and
+    scoring only): one copy of MuJoCo's sensordata per tick, decoded after the trial."""
+
+    def __init__(self, bench):
+        import mujoco
+        m = bench.model
+        adr = lambda name: int(m.sensor_adr[m.sensor(name).id])   # noqa: E731
+        self.sd = bench.data.sensordata
+        self.n = int(self.sd.shape[0])
+        self.i_opos = adr("object_pos")
+        if adr("object_quat") != self.i_opos + 3:
+            raise RuntimeError("bench sensors object_pos and object_quat are not adjacent")
+        self.i_pressure = adr("thumb_pressure")
+        self.i_ftip, self.i_ttip = adr("finger_tip_pos"), adr("thumb_tip_pos")
+        self.i_pfz = adr("plate_force") + 2
+        touch = [int(m.sensor_adr[i]) for i in range(m.nsensor)
+                 if m.sensor_type[i] == mujoco.mjtSensor.mjSENS_TOUCH
+                 and int(m.sensor_adr[i]) != self.i_pressure]
+        self.strip = np.array(sorted(touch), dtype=int)
+        # tare of the force plate: the bench's own tared reading at this instant
+        self.tare_z = float(self.sd[self.i_pfz]) - float(bench.truth().plate_force_n)
 
 
 def _hand_open(truth, know) -> bool:
-    """For scoring: the hand is open when it does not hold the object (true contacts of thumb
-    and fingers with the object), or — without contact truth — by its aperture."""
-    held = _get(truth, "object_held", "held")
-    if held is not None:
-        return not bool(held)
+    """For scoring: the hand is open when nothing presses on its thumb pad or finger strip (the
+    true sensor forces, < 0.3 N) or its aperture is well above the object's diameter."""
+    f = float(_get(truth, "pressure_force_n", default=0.0)) + float(
+        _get(truth, "strip_force_n", default=0.0))
     ap = _get(truth, "aperture_m", "aperture")
-    return ap is None or ap > know.object_diameter_m + 0.01
+    return f < 0.3 or (ap is not None and ap > know.object_diameter_m + 0.03)
