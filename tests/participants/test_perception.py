@@ -101,11 +101,15 @@ def test_learning_curve():
 def test_wrist_push_is_delayed_and_thresholded():
     p = PerceptionParams(wrist_force_threshold_n=1.5, wrist_delay_s=0.2)
     c = CuePerception(p, np.random.default_rng(0))
-    c.update(0.0, False, np.array([0.0, 0.0, 0.5]))
-    c.update(0.1, False, np.array([0.0, 1.0, 0.5]))
+    weight = np.array([0.0, 0.0, -1.0])     # the hand's weight: felt as normal, not as a push
+    c.update(0.0, False, weight)
+    c.update(0.05, False, weight)
+    assert not c.push
+    c.update(0.1, False, weight + [0.0, 1.0, 0.0])
     assert not c.push                      # a brush below threshold goes unnoticed
-    c.update(0.2, False, np.array([3.0, 0.0, 0.0]))
-    c.update(0.3, False, np.array([3.0, 0.0, 0.0]))
+    c.update(0.2, False, weight + [3.0, 0.0, 0.0])
+    c.update(0.3, False, weight + [3.0, 0.0, 0.0])
     assert not c.push                      # not yet: delay
-    c.update(0.45, False, np.array([3.0, 0.0, 0.0]))
-    assert c.push and c.push_dir[0] == pytest.approx(1.0)
+    c.update(0.45, False, weight + [3.0, 0.0, 0.0])
+    assert c.push and c.push_dir[0] == pytest.approx(1.0, abs=0.02)
+    assert c.push_t == pytest.approx(0.45)

@@ -53,6 +53,9 @@ class TaskKnowledge:
     object_diameter_m: float = 0.02
     closing_speed_m_s: float = 0.3
     lift_m: float = 0.10
+    #: where on the fingers (0 proximal .. 1 distal) the object touches in a good grasp, as
+    #: learned in practice: the bench's grasp point lies 6 cm along the 7.75 cm finger
+    x_good: float = 0.75
 
     @classmethod
     def from_geometry(cls, geo, lift_m: float = 0.10) -> "TaskKnowledge":
@@ -133,7 +136,8 @@ class PolicyParams:
     # exploration strategy
     search_step_m: float = 0.015         # lateral step of the search pattern
     search_max: int = 30
-    x_ok: float = 0.6                    # palmar contact closer than this → close
+    x_tolerance: float = 0.2             # |x̂ − x_good| accepted as a good grasp (tactile)
+    max_adjust: int = 3                  # re-grasps after a felt poor location, per attempt
     grasp_confidence: float = 0.75       # standard: closing-travel fraction read as "holding"
     travel_noise: float = 0.2            # noise of the travel estimated from the motor sound
     wait_s: float = 2.0                  # after release, wait for the experimenter
@@ -145,6 +149,11 @@ class PolicyParams:
     rezero_travel_s: float = 2.5         # reaching the re-zero position and back costs time
     misbehave_s: float = 0.6             # hand moving without intent this long → re-zero
     tactile: bool = False
+
+
+#: where a participant feels for the end bin after landing on its rim (m, world x/y)
+_RIM_PATTERN = ((0.01, 0.0), (-0.01, 0.0), (0.0, 0.01), (0.0, -0.01), (0.015, 0.015),
+                (-0.015, -0.015))
 
 
 def _min_jerk(s: float) -> float:
@@ -175,6 +184,7 @@ class Policy:
         self.t_phase = 0.0
         self.n_attempts = 0
         self.n_search = 0
+        self.n_adjust = 0
         self.rezeros = 0
         self.glance_until = -1.0
         self.boost_until = -1.0
@@ -268,10 +278,11 @@ class Policy:
                    self.p.approach_speed_m_s * 2.0, self._grasp_quat)
         self._enter(Phase.REACH, t)
 
-    def _failed(self, t: float) -> None:
+    def _failed(self, t: float, count: bool = True) -> None:
         """An attempt found nothing or lost the object: next search position."""
         self.n_attempts += 1
-        self.boost_until = t + 2.0
+        if count:
+            self.boost_until = t + 2.0
         self.n_search += 1
         if self.n_search > self.p.search_max:
             self._new_belief()
@@ -296,7 +307,7 @@ class Policy:
         self._last_t = t
         p, k = self.p, self.k
         # the motor's sound stops while flexing: a stall, or the over-grasp reflex easing it off
-        stopped = pr.stalled or (self.phase == Phase.CLOSE and getattr(self, "_close_started", False)
+        stopped = pr.stalled or (self.phase == Phase.CLOSE
                                  and t - self.t_phase > 0.3 and abs(pr.finger_speed_m_s) < 0.01)
         self.cues.update(t, stopped, pr.wrist_force_n)
         done = self._seg_update(t)
@@ -336,63 +347,58 @@ class Policy:
                 self._move(t, goal, p.approach_speed_m_s)
                 self._enter(Phase.APPROACH, t)
         elif ph == Phase.APPROACH:
-            if p.tactile and felt and tp.side == 1 and tp.x_hat <= p.x_ok:
+            if p.tactile and felt and tp.side == 2:
+                # back of the fingers on the object: it is beyond the fingers
+                self._shift_next(0.03 * self._finger_sign(), 0.0)
+                self._failed(t)
+            elif p.tactile and felt and tp.side == 1:
+                # the object touches the palmar side: stop and close here
                 self._stop_here(pr)
                 self._begin_close(t)
-            elif p.tactile and felt and tp.side == 1:
-                # contact at the fingertips: the object is further in; go deeper, then close
-                deeper = pr.wrist_pos + (tp.x_hat - 0.4) * k.finger_length_m * self._a
-                self._target = pr.wrist_pos.copy()
-                self._move(t, deeper, p.approach_speed_m_s)
-                self._enter(Phase.CLOSE, t)   # close once there (handled in CLOSE)
-                self._close_started = False
-            elif p.tactile and felt and tp.side == 2:
-                # back of the fingers on the object: it is beyond the fingers
-                self.search_offsets.insert(self.n_search + 1 if self.n_search else 1,
-                                           (self._off_now()[0] + 0.03 * self._finger_sign(),
-                                            self._off_now()[1]))
-                self._failed(t)
             elif self.cues.push_t > self.t_phase:
                 # bumped into something: stop and close here
                 self._stop_here(pr, back=0.005)
                 self._begin_close(t)
             elif done:
-                if p.tactile and self.rng.random() < 0.85:
-                    # nothing felt at the end of the approach: the object is not between the fingers
-                    self._failed(t)
-                else:
-                    self._begin_close(t)
+                self._begin_close(t)
         elif ph == Phase.CLOSE:
-            if not getattr(self, "_close_started", True):
-                if done:
-                    self._begin_close(t)
-            else:
-                s_f = p.close_s
-                stall_seen = (self.cues.stall_t > self.t_phase
-                              or (p.tactile and tp is not None and tp.grasp))
-                if stall_seen and self._stall_t < 0:
-                    self._stall_t = t
-                if self._stall_t >= 0 and t - self._stall_t >= p.close_hold_s:
-                    s_f = 0.0
-                wait = p.close_hold_s + (self._reaction + 0.1 if p.tactile else 0.0)
-                if self._stall_t >= 0 and t - self._stall_t < wait:
-                    pass
-                elif self._stall_t >= 0:
-                    if self._holding(tp):
-                        self._held = True
-                        # the object moves with the hand: carry it by the remembered
-                        # start-bin → end-bin displacement from where it was grasped
-                        self.place_belief = (np.asarray(pr.wrist_pos, float)
-                                             + self._bin_shift + self._place_err)
-                        self._load_ref = None
-                        self._move(t, self._target + np.array([0.0, 0.0, k.lift_m]),
-                                   p.transport_speed_m_s)
-                        self._enter(Phase.LIFT, t)
-                    else:
-                        self._open_then_fail(t)
-                elif t - self.t_phase > 4.0:
-                    # closed a long time without noticing anything: give up this attempt
+            s_f = p.close_s
+            stall_seen = (self.cues.stall_t > self.t_phase
+                          or (p.tactile and tp is not None and tp.grasp))
+            if stall_seen and self._stall_t < 0:
+                self._stall_t = t
+            if self._stall_t >= 0 and t - self._stall_t >= p.close_hold_s:
+                s_f = 0.0
+            # with feedback, wait for the vibration's side and location to be felt
+            wait = p.close_hold_s
+            if p.tactile and not (felt and tp.side):
+                wait += self._reaction + 0.45
+            if self._stall_t >= 0 and t - self._stall_t >= wait:
+                verdict = self._grasp_verdict(tp)
+                if verdict == "hold":
+                    self._held = True
+                    self._load_ref = None
+                    # the object moves with the hand: carry it by the remembered
+                    # start-bin → end-bin displacement from where it was grasped
+                    self.place_belief = (np.asarray(pr.wrist_pos, float)
+                                         + self._bin_shift + self._place_err)
+                    self._move(t, self._target + np.array([0.0, 0.0, k.lift_m]),
+                               p.transport_speed_m_s)
+                    self._enter(Phase.LIFT, t)
+                elif verdict == "deeper" or verdict == "shallower":
+                    # felt where the object touches the fingers: adjust and grasp again
+                    sgn = 1.0 if verdict == "deeper" else -1.0
+                    d = sgn * max(0.01, abs(tp.x_hat - k.x_good) * k.finger_length_m)
+                    self._shift_next(0.0, d, relative=True)
+                    self._open_then_fail(t, count=False)
+                elif verdict == "outside":
+                    self._shift_next(0.03 * self._finger_sign(), 0.0, relative=True)
                     self._open_then_fail(t)
+                else:
+                    self._open_then_fail(t)
+            elif t - self.t_phase > 4.0:
+                # closed a long time without noticing anything: give up this attempt
+                self._open_then_fail(t)
         elif ph == Phase.BACKOFF:
             if getattr(self, "_opening_until", -1.0) > t:
                 s_x = p.open_s
@@ -403,18 +409,40 @@ class Policy:
                 self._held = False
                 self._after_drop(t)
             elif done and ph == Phase.LIFT:
+                self._rim_tries = 0
+                self._rim_lift = False
+                self._place_goal = self.place_belief.copy()
                 goal = self.place_belief + np.array([0.0, 0.0, k.lift_m + 0.01])
                 self._move(t, goal, p.transport_speed_m_s)
                 self._enter(Phase.TRANSPORT, t)
+            elif done and self._rim_lift:
+                self._rim_lift = False
+                g = self._place_goal.copy()
+                g[2] = self._target[2]
+                self._move(t, g, p.approach_speed_m_s)
             elif done:
-                self._move(t, self.place_belief - np.array([0.0, 0.0, 0.01]),
+                self._move(t, self._place_goal - np.array([0.0, 0.0, 0.01]),
                            p.approach_speed_m_s)
                 self._enter(Phase.LOWER, t)
         elif ph == Phase.LOWER:
-            if self.cues.push_t > self.t_phase or done or t - self.t_phase > 3.0:
-                self._target = pr.wrist_pos.copy() + np.array([0.0, 0.0, 0.003])
-                self._seg = None
-                self._enter(Phase.OPEN, t)
+            if self._lost(pr, tp, t):
+                self._held = False
+                self._after_drop(t)
+            elif self.cues.push_t > self.t_phase or done or t - self.t_phase > 3.0:
+                high = pr.wrist_pos[2] - self.place_belief[2]
+                if high > 0.015 and self._rim_tries < len(_RIM_PATTERN):
+                    # stopped well above the bin's floor: on the rim; lift a little, feel around
+                    dx, dy = _RIM_PATTERN[self._rim_tries]
+                    self._rim_tries += 1
+                    self._place_goal = self.place_belief + np.array([dx, dy, 0.0])
+                    self._move(t, pr.wrist_pos + np.array([0.0, 0.0, 0.015]), p.approach_speed_m_s)
+                    self._enter(Phase.TRANSPORT, t)
+                    self._rim_lift = True
+                    self._load_ref = None
+                else:
+                    self._target = pr.wrist_pos.copy() + np.array([0.0, 0.0, 0.003])
+                    self._seg = None
+                    self._enter(Phase.OPEN, t)
         elif ph == Phase.OPEN:
             s_x = p.open_s
             if t - self.t_phase >= p.open_time_s:
@@ -472,41 +500,66 @@ class Policy:
 
     def _begin_close(self, t: float) -> None:
         self._seg = None
-        self._close_started = True
         self._stall_t = -1.0
         self._travel = 0.0
         self.cues.stall = False
         self._enter(Phase.CLOSE, t)
+
+    def _shift_next(self, d_n: float, d_a: float, relative: bool = False) -> None:
+        """Make the next search position a shift (lateral d_n, along the approach d_a) of the
+        current one (relative) or of the believed object position."""
+        base = self._off_now() if relative else (0.0, 0.0)
+        self.search_offsets.insert(self.n_search + 1 if self.n_search else 1,
+                                   (base[0] + d_n, base[1] + d_a))
+
+    def _grasp_verdict(self, tp: TactorPercept | None) -> str:
+        """What the participant makes of the grasp: hold, deeper, shallower, outside, empty."""
+        if self.p.tactile and tp is not None and tp.felt and tp.side:
+            if tp.side == 2:
+                return "outside"
+            if self.n_adjust < self.p.max_adjust and math.isfinite(tp.x_hat):
+                if tp.x_hat > self.k.x_good + self.p.x_tolerance:
+                    self.n_adjust += 1
+                    return "deeper"
+                if tp.x_hat < self.k.x_good - self.p.x_tolerance:
+                    self.n_adjust += 1
+                    return "shallower"
+            return "hold"
+        return "hold" if self._holding(tp) else "empty"
 
     def _holding(self, tp: TactorPercept | None) -> bool:
         """Does the participant believe the object is in the hand?"""
         k, p = self.k, self.p
         if p.tactile and tp is not None and tp.felt:
             return True
-        if p.tactile and tp is not None and not tp.felt and self.rng.random() < 0.8:
+        if p.tactile and tp is not None and not tp.felt and self.rng.random() < 0.9:
             return False     # nothing vibrates: the hand closed on nothing
         full = max(k.open_aperture_m - k.object_diameter_m, 1e-3)
         travel_hat = self._travel * (1.0 + p.travel_noise * self.rng.standard_normal())
         # closing stopped well before a full closure → something is between the fingers
         return travel_hat < p.grasp_confidence * (k.open_aperture_m) and travel_hat < 1.3 * full
 
-    def _open_then_fail(self, t: float) -> None:
+    def _open_then_fail(self, t: float, count: bool = True) -> None:
         self._opening_until = t + self.p.open_time_s
-        self._failed(t)
+        self._failed(t, count=count)
 
     def _lost(self, pr: Proprioception, tp: TactorPercept | None, t: float) -> bool:
         """Has the object been lost from the hand (as the participant perceives it)?"""
         if self.p.tactile and tp is not None and not tp.felt and tp.offset_t > self.t_phase - 0.1:
             return True
+        if self.phase not in (Phase.LIFT, Phase.TRANSPORT):
+            return False
         fz = float(pr.wrist_force_n[2]) if len(pr.wrist_force_n) > 2 else 0.0
-        if t - self.t_phase < 0.4 and self.phase == Phase.LIFT:
-            self._load_ref = fz if self._load_ref is None else 0.9 * self._load_ref + 0.1 * fz
-            return False
         if self._load_ref is None:
+            self._load_ref = [fz, fz, t]
             return False
-        # weight felt at the wrist fell by more than the participant notices
-        return abs(fz - self._load_ref) > self.cues.p.wrist_force_threshold_n * 1.5 and \
-            self.rng.random() < 0.3
+        slow, fast, t0 = self._load_ref
+        slow += 0.02 * (fz - slow)         # ~0.5 s: the load one is used to
+        fast += 0.2 * (fz - fast)          # ~50 ms: what is felt now
+        self._load_ref = [slow, fast, t0]
+        # the hand got suddenly lighter (the 100 g object weighs 1 N; wrist_force_n is the
+        # hand's pull on the arm, −z down) by more than the participant notices
+        return t - t0 > 0.3 and fast - slow > 0.5 * self.cues.p.wrist_force_threshold_n
 
     def _after_drop(self, t: float) -> None:
         """Re-grasp after a drop: the object fell near where the hand is."""
