@@ -166,3 +166,15 @@ def test_nan_position_sample_is_skipped():
     t, pos, hand = pick_and_place()
     pos[3000:3010] = np.nan                          # motion capture lost the marker briefly
     assert score_trajectory(t, pos, hand, G).success
+
+
+def test_geometry_from_the_bench_layout():
+    from myotact.bench import geometry as bg
+    g = ScoringGeometry.from_bench_geometry(bg.nominal_geometry())
+    # outer 3.8 cm with 3 mm walls: inner 3.2 cm; floor 3 mm above the plate; rim = outer top
+    assert g.start_inner_m == pytest.approx((0.032, 0.032, 0.073))
+    assert g.start_rim_z_m == pytest.approx(bg.PLATE_TOP_Z + 0.076)
+    assert g.end_rim_z_m == pytest.approx(bg.PLATE_TOP_Z + 0.051)
+    dx = g.end_center_m[0] - g.start_center_m[0]
+    assert dx == pytest.approx(bg.BIN_SEPARATION_M)                     # SYSTEM.md §4: 17.5 cm
+    assert g.table_z_m == bg.PLATE_TOP_Z

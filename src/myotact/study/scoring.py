@@ -101,14 +101,35 @@ class ScoringGeometry:
             settle_s=sc.settle_s)
 
     @classmethod
+    def from_bench_geometry(cls, geo) -> "ScoringGeometry":
+        """From the bench's nominal layout (:class:`myotact.bench.geometry.Geometry`): bins given
+        by their bottom centre and *outer* size with walls ``bin_wall_m`` standing on the force
+        plate, whose top (``plate_top_z``) is the surface the object can rest on near the bins."""
+        w = float(geo.bin_wall_m)
+
+        def inner(centre, size):
+            c, sz = [float(v) for v in centre], [float(v) for v in size]
+            return (c[0], c[1]), (sz[0] - 2 * w, sz[1] - 2 * w, sz[2] - w), c[2] + w
+
+        sc, si, sf = inner(geo.start_bin_centre, geo.start_bin_size)
+        ec, ei, ef = inner(geo.end_bin_centre, geo.end_bin_size)
+        return cls(table_z_m=float(max(geo.table_top_z, geo.plate_top_z)),
+                   start_center_m=sc, start_inner_m=si, start_floor_z_m=sf,
+                   end_center_m=ec, end_inner_m=ei, end_floor_z_m=ef,
+                   object_length_m=float(geo.object_length_m),
+                   object_radius_m=0.5 * float(geo.object_diameter_m))
+
+    @classmethod
     def from_bench(cls, bench, study_config=None) -> "ScoringGeometry":
-        """The geometry of a bench's scene (its ``scoring_geometry()``, or its named constants)."""
+        """The geometry of a bench's scene: its ``scoring_geometry()`` if it has one, else its
+        nominal layout ``bench.geometry``, else the defaults; with the ``[study]`` tolerances."""
         fn = getattr(bench, "scoring_geometry", None)
         geo = fn() if callable(fn) else None
         if isinstance(geo, dict):
             geo = cls(**geo)
         if not isinstance(geo, cls):
-            geo = cls()
+            layout = getattr(bench, "geometry", None)
+            geo = cls.from_bench_geometry(layout) if layout is not None else cls()
         return geo.with_tolerances(study_config) if study_config is not None else geo
 
 
