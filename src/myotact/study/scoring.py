@@ -199,7 +199,11 @@ class TrialScorer:
         if self.success:
             return self.score, True
         g = self.geometry
+        if hasattr(object_pos, "tolist"):          # numpy: one conversion, not three indexings
+            object_pos = object_pos.tolist()
         x, y, z = float(object_pos[0]), float(object_pos[1]), float(object_pos[2])
+        if object_quat is not None and hasattr(object_quat, "tolist"):
+            object_quat = object_quat.tolist()
         t = float(t)
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z) and math.isfinite(t)):
             # motion capture dropped the marker this tick: no milestone from it, no settling
