@@ -12,6 +12,11 @@ For one participant (a :class:`myotact.participants.Participant`):
    ``practice_blind_successes`` (2) successes; the last practice trial is cut at the time left;
 4. **trials** 1…N of at most ``limit_s`` (60 s) with the gaze on the wall target, each one
    closed loop of :func:`myotact.study.trial.run_trial`, recorded and committed one by one.
+   The participant counts its own trials (practice included) for its learning.
+
+``run_trial`` has no "with vision" mode (the simulated participants model what practice with
+vision teaches as their :class:`TaskKnowledge`); practice with vision is therefore run as the
+same closed loop, until its successes, and passed ``vision=True`` only if ``run_trial`` accepts it.
 
 Practice trials are simulated (they count in ``simulated_s``) but not recorded. Every random draw
 comes from the participant's own seed, so a session is the same whichever worker runs it.
@@ -181,7 +186,7 @@ def run_session(participant, config: Config, study_seed: int, out_path: str | Pa
                                            comments=False)})
     writer.write_calibration(cal.as_config_section())
     for i in range(1, n_trials + 1):
-        res = trial(sc.limit_s, session_rng(pseed, 3, i), False, i - 1)
+        res = trial(sc.limit_s, session_rng(pseed, 3, i), False, None)
         t = np.asarray(res.t, dtype=float)
         signals = {k: v for k, v in res.signals.items()
                    if np.asarray(v).ndim >= 1 and np.asarray(v).shape[0] == t.shape[0]}
