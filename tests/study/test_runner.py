@@ -100,3 +100,32 @@ def test_cli_rejects_an_odd_cohort(tmp_path):
                                          "--quiet"])
     assert res.exit_code != 0
     assert "--participants 3" in res.output or "even" in res.output
+
+
+@needs_sim
+def test_session_protocol_phases_and_failed_sensors(tmp_path):
+    """Calibration, both practice phases (cut at their time limits) and the recorded trials;
+    an injected pressure failure reads 0 V on the bench and its metric is missing."""
+    import math
+
+    from myotact.participants import Participant, draw_cohort
+    from myotact.study.metrics import session_metrics
+    from myotact.study.protocol import run_session
+    from myotact.study.recording import SessionReader
+    cfg = Config.default().replace(study={**TINY, "practice_vision_successes": 1,
+                                          "practice_vision_max_s": 1.5,
+                                          "practice_blind_s": 2.5})
+    part = Participant(draw_cohort(2, 0, cfg)[0].params)
+    s = run_session(part, cfg, 0, tmp_path / "P01.h5", trials=2, failed=frozenset({"pressure"}))
+    r = SessionReader(tmp_path / "P01.h5")
+    assert r.finished and r.trials() == [1, 2] and r.failed_sensors == {"pressure"}
+    # practice: one trial cut at 1.5 s with vision (no success is possible so fast), one of
+    # 2.5 s without vision; then the two recorded trials of at most 3 s
+    assert s.practice_trials == 2
+    assert 1500 + 2500 + 2 <= s.steps <= 1500 + 2500 + 2 * 3000
+    assert s.simulated_s > s.steps * 1e-3                   # + calibration windows
+    for i in r.trials():
+        _, arr = r.trial(i)
+        assert (arr["pressure"] == 0.0).all()               # the dead sensor
+    assert all(math.isnan(m["fast_slip_rate"]) for m in session_metrics(r))
+    assert r.meta["model_xml"].lstrip().startswith("<")
