@@ -7,6 +7,7 @@ already removed by the caller or removed here), and return a result or a
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from scipy import stats as sps
@@ -74,9 +75,14 @@ def welch(x_standard, x_tactile) -> WelchResult | NotComputable:
         return bad
     ses = float(np.std(xs, ddof=1) / math.sqrt(len(xs)))
     set_ = float(np.std(xt, ddof=1) / math.sqrt(len(xt)))
-    if not (ses > 0 or set_ > 0):
-        return NotComputable("welch", "zero variance in both groups (t undefined)", n, method)
-    res = sps.ttest_ind(xs, xt, equal_var=False)
+    # R t.test's rule: stop("data are essentially constant")
+    if math.hypot(ses, set_) < 10 * np.finfo(float).eps * max(abs(xs.mean()), abs(xt.mean())) \
+            or not (ses > 0 or set_ > 0):
+        return NotComputable("welch", "data are essentially constant (zero variance in both "
+                             "groups: t undefined)", n, method)
+    with warnings.catch_warnings():     # scipy warns on a constant group; Welch is fine there
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = sps.ttest_ind(xs, xt, equal_var=False)
     df = float(res.df)
     return _welch_result(float(res.statistic), df, float(res.pvalue), float(xs.mean()), ses,
                          float(xt.mean()), set_, len(xs), len(xt), method)
