@@ -15,7 +15,8 @@ One tick k (dt = 1 ms), in this order:
    palmar contact, ``u_c ← u_c·exp(−K·p)``;
 8. ``motor = u_c − u_o``.
 
-Fault (any input NaN or ±inf, ``t`` included): the command of the tick is the safe state —
+Fault (any input NaN, ±inf or beyond ±``INPUT_LIMIT_V``; a non-finite ``t``): the command of
+the tick is the safe state —
 ``s``, ``u``, ``motor``, tactor all 0, contact none, ``fault = 1`` — and never an exception.
 No block's state is poisoned: every input channel is replaced by its last good value (0 before
 the first) for the state updates, so the filters, the slow-slip window, the grasp and contact
@@ -34,13 +35,14 @@ from myotact.control.contact import ContactDecoder
 from myotact.control.envelope import EnvelopeFilter
 from myotact.control.feedback import TactorCommand
 from myotact.control.law import Normaliser, ProportionalLaw
-from myotact.control.pressure import GraspDetector, PressureFilter
+from myotact.control.pressure import INPUT_LIMIT_V, GraspDetector, PressureFilter
 from myotact.control.reflex import FAST_SLIP, SLOW_SLIP, OverGrasp, ReflexPulse, SlipDetector
 from myotact.signals import TICK_S, CommandFrame, ContactSide, SensorFrame
 
-__all__ = ["Controller", "resolve_condition"]
+__all__ = ["Controller", "resolve_condition", "INPUT_LIMIT_V"]
 
 _PALMAR = int(ContactSide.PALMAR)
+
 _NONE = int(ContactSide.NONE)
 
 
@@ -72,7 +74,16 @@ class Controller:
         self.slip = SlipDetector(cfg.reflex)
         self.pulse = ReflexPulse(cfg.reflex) if self.condition.reflexes else None
         self.over_grasp = OverGrasp(cfg.reflex) if self.condition.reflexes else None
-        self._env_step = self.envelope.step if self.envelope.enabled else None
+        # per-tick functions of the blocks, bound once (their state stays in the blocks)
+        ch = self.envelope.channels
+        self._env_f = ch[0].step if self.envelope.enabled else None
+        self._env_x = ch[1].step
+        self._p_step = self.pressure_filter.step
+        self._norm_step = self.normaliser.step
+        self._law_step = self.law.step
+        self._contact_step = self.contact.step
+        self._grasp_step = self.grasp.step
+        self._slip_step = self.slip.step
         self.reset()
 
     # -- state ------------------------------------------------------------------------------
@@ -115,8 +126,10 @@ class Controller:
         v = frame.contact_raw
         t = frame.t
         last = self._last
-        chk = ef + ex + p + v + t
-        if chk - chk == 0.0:            # all finite (NaN or inf would make this NaN)
+        lim = INPUT_LIMIT_V
+        # a chained comparison is False for NaN, so this also catches NaN and ±inf
+        if (-lim < ef < lim and -lim < ex < lim and -lim < p < lim and -lim < v < lim
+                and t - t == 0.0):
             fault = False
             last[0] = ef
             last[1] = ex
@@ -124,19 +137,20 @@ class Controller:
             last[3] = v
         else:
             fault = True
-            ef, ex, p, v = (x if x - x == 0.0 else last[i]
+            ef, ex, p, v = (x if -lim < x < lim else last[i]
                             for i, x in enumerate((ef, ex, p, v)))
             last[0], last[1], last[2], last[3] = ef, ex, p, v
 
         # 1. envelope, normalisation, control law
-        env_step = self._env_step
-        if env_step is not None:
-            ef, ex = env_step(ef, ex)
-        s_f, s_x = self.normaliser.step(ef, ex)
-        u_c, u_o = self.law.step(s_f, s_x)
+        env_f = self._env_f
+        if env_f is not None:
+            ef = env_f(ef)
+            ex = self._env_x(ex)
+        s_f, s_x = self._norm_step(ef, ex)
+        u_c, u_o = self._law_step(s_f, s_x)
         # 2. contact; 3. grasp
-        side, x = self.contact.step(v)
-        grasp = self.grasp.step(p)
+        side, x = self._contact_step(v)
+        grasp = self._grasp_step(p)
         # 4. tactor command
         tactor = self.tactor
         if tactor is not None:
@@ -145,7 +159,7 @@ class Controller:
             amp = hz = env = 0.0
         # 5.–6. arming and detection on the low-passed pressure
         opening = u_o > 0.0 and not fault
-        kind = self.slip.step(self.pressure_filter.step(p), grasp, opening)
+        kind = self._slip_step(self._p_step(p), grasp, opening)
         # 7. reflexes
         pulse = self.pulse
         if pulse is not None:
