@@ -16,6 +16,7 @@ R_DIR = Path(__file__).resolve().parents[1] / "r"
 FIXTURES, EXPECTED = R_DIR / "fixtures", R_DIR / "expected"
 
 RTOL = 1e-6
+ABS_FLOOR = 1e-13
 CASES = sorted(p.stem for p in EXPECTED.glob("*.json"))
 
 
@@ -41,7 +42,9 @@ def compare(ours, ref, path, counter):
     else:
         assert isinstance(ours, (int, float)) and not isinstance(ours, bool), f"{path}: {ours!r}"
         assert math.isfinite(ours), f"{path}: {ours!r}"
-        assert abs(ours - ref) <= RTOL * max(abs(ours), abs(ref)) + 1e-300, (
+        # ABS_FLOOR: a value that is 0 in exact arithmetic (e.g. the mean of -1, 0, 1) comes
+        # out as rounding residue ~1e-17 with different signs in R and numpy
+        assert abs(ours - ref) <= RTOL * max(abs(ours), abs(ref)) + ABS_FLOOR, (
             f"{path}: myotact {ours!r} vs R {ref!r} (rel {abs(ours - ref) / max(abs(ref), 1e-300):.2e})")
         counter.append(path)
 
@@ -74,7 +77,7 @@ def test_levene_mean_centre_matches_r(name):
 
 def test_fixture_set_covers_the_issue():
     # ties, missing values, unequal groups, the shared example (+ large N, not computable)
-    assert {"ties", "missing", "unequal", "example_study", "large", "sparse"} <= set(CASES)
+    assert {"ties", "missing", "unequal", "example_study", "large", "sparse", "wide"} <= set(CASES)
     for name in CASES:
         meta = json.loads((EXPECTED / f"{name}.json").read_text())["meta"]
         assert meta["R_version"].startswith("R version") and {"car", "MASS"} <= set(meta["packages"])
@@ -83,12 +86,13 @@ def test_fixture_set_covers_the_issue():
 def test_fixtures_exercise_both_wilcoxon_paths():
     from myotact.stats import wilcoxon
     exact = {}
-    for name in ("unequal", "large", "ties"):
+    for name in ("unequal", "large", "ties", "wide"):
         df = read_participants(FIXTURES / f"{name}.csv")
         s = df.loc[df.condition == "standard", "score"]
         t = df.loc[df.condition == "tactile", "score"]
         exact[name] = wilcoxon(s, t).exact
-    assert exact == {"unequal": True, "large": False, "ties": False}
+    # wide: N = 60 >= 50 but both groups < 50 -> exact, as R (not SYSTEM.md's "N < 50")
+    assert exact == {"unequal": True, "large": False, "ties": False, "wide": True}
 
 
 def test_permutation_files_are_what_the_generator_makes():
