@@ -120,10 +120,24 @@ def run_study(out_dir: str | Path = "myotact-study", *, participants: int | None
     with Progress(*columns, console=console, disable=not progress, transient=False) as bar:
         t_part = bar.add_task("participants", total=n, completed=done_before)
         t_trial = bar.add_task("trials", total=n * n_trials, completed=done_before * n_trials)
+        log = progress and not bar.console.is_terminal   # a log file: one line per session
+        count = {"done": done_before}
+
+        def session_done(pid: str) -> None:
+            bar.advance(t_part)
+            count["done"] += 1
+            if log:
+                el = time.perf_counter() - wall0
+                k = count["done"] - done_before
+                left = el / k * (n - count["done"]) if k else float("nan")
+                bar.console.print(f"{pid} done: {count['done']}/{n} participants, "
+                                  f"{el:.0f} s elapsed, about {left:.0f} s left")
+            if on_session is not None:
+                on_session(pid)
+
         if todo:
             _run_sessions(todo, run_cfg, seed, sessions, n_trials, failed, min(w, len(todo)),
-                          lambda: bar.advance(t_trial),
-                          lambda pid: (bar.advance(t_part), on_session and on_session(pid)))
+                          lambda: bar.advance(t_trial), session_done)
     return finish_study(out, seed=seed, workers=w, wall_s=time.perf_counter() - wall0,
                         config=cfg, permutations=permutations, console=console)
 
