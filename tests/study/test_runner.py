@@ -45,8 +45,13 @@ def test_worker_count_does_not_change_results(tmp_path):
     cfg, _ = tiny_config(tmp_path)
     a = run_study(tmp_path / "a", participants=2, trials=2, seed=3, workers=1, config=cfg,
                   progress=False, permutations=0)
+    import io
+
+    from rich.console import Console
+    log = io.StringIO()
     b = run_study(tmp_path / "b", participants=2, trials=2, seed=3, workers=2, config=cfg,
-                  progress=False, permutations=0)
+                  progress=True, console=Console(file=log, width=100), permutations=0)
+    assert "done: 2/2 participants" in log.getvalue()          # progress lines in a log file
     assert files(tmp_path / "a") == files(tmp_path / "b")
     assert a["steps"] == b["steps"] > 0 and a["simulated_s"] == b["simulated_s"]
     assert a["simulated_s"] > a["steps"] * 1e-3            # calibration counts too
