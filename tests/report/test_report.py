@@ -266,16 +266,36 @@ def test_not_a_study_folder(tmp_path):
         build_report(tmp_path / "empty")
 
 
-def test_not_computable_entry_is_shown_with_its_reason(tables_only):
+@pytest.mark.parametrize("entry", [
+    # the form myotact.stats writes for a test it could not compute
+    {"n": 3, "not_computable": True,
+     "reason": "group tactile has fewer than two participants with look_away"},
+    {"n": 3, "not_computable": "group tactile has fewer than two participants with look_away"},
+])
+def test_not_computable_entry_is_shown_with_its_reason(tables_only, entry):
     study = tables_only
     stats = json.loads((study / "stats.json").read_text())
-    # the form myotact.stats writes for a test it could not compute
-    stats["levene"]["look_away"] = {"n": 3, "not_computable": "group tactile has fewer than "
-                                                              "two participants with look_away"}
+    stats["levene"]["look_away"] = entry
     (study / "stats.json").write_text(json.dumps(stats))
     text = _plain(_html(build_report(study)))
     assert "not computable: group tactile has fewer than two participants" in text
     assert "looking away from the visual target between the groups (F(1,12)" not in text
+
+
+def test_whole_sections_not_computable(tables_only):
+    """A study too small for any test (stats.json as myotact.stats writes it for 1 + 1)."""
+    stats = json.loads((tables_only / "stats.json").read_text())
+    why = "needs at least 2 participants per group, has standard 1, tactile 1"
+    for key in ("manova", "np_manova"):
+        stats[key] = {"n": 2, "not_computable": True, "reason": why}
+    for section in ("levene", "welch", "wilcoxon", "lda"):
+        for name in stats[section]:
+            stats[section][name] = {"n": 2, "not_computable": True, "reason": why}
+    (tables_only / "stats.json").write_text(json.dumps(stats))
+    text = _plain(_html(build_report(tables_only)))
+    assert "none of the tests could be computed for this study" in text
+    assert text.count(why) >= 5 + 2 + 2
+    assert T.results_paragraphs(stats) == []          # no sentence about a test not done
 
 
 # --------------------------------------------------------------------------- CLI

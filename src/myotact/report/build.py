@@ -56,7 +56,10 @@ def build_report(study_dir: Path | str) -> Path:
     # --- Results prose
     paragraphs = T.results_paragraphs(folder.stats)
     sec = [f"<p>{H.esc(p)}</p>" for p in paragraphs] or [
-        H.note("No statistics to report (see the notes above).")]
+        H.note("No statistics to report: " + ("none of the tests could be computed for this "
+                                              "study (the tables below give the reasons)."
+                                              if folder.stats else "stats.json is not "
+                                              "available (see the notes above)."))]
     sections.append(("results", "Results", ['<div class="results">', *sec, "</div>"]))
 
     # --- Fig. 3
@@ -75,6 +78,10 @@ def build_report(study_dir: Path | str) -> Path:
             f"command), and the object's {H.esc(d.d_label)} and {H.esc(d.h_label)}. "
             f"Fast slips ({len(d.fast_slip_s)}) and slow slips ({len(d.slow_slip_s)}) are "
             f"marked ({H.esc(trace.slips_from)}); the dotted line is the time of success.")
+        if d.excerpt_s is not None:
+            caption += (f" Excerpt from {d.excerpt_s[0]:.1f} s to {d.excerpt_s[1]:.1f} s: the "
+                        f"last {EXCERPT_LEAD_S:.0f} s before the object's final lift, and "
+                        "what followed.")
         fig3.append(H.figure(png, "Traces of a representative tactile trial", caption))
     else:
         why_not = [n for n in notes if n.startswith("Trial traces omitted")]
@@ -415,7 +422,50 @@ def _trace_data(sig: dict, trial: TrialInfo, meta: dict, model_xml: str | None
         current_t=cur_t, current_a=cur, displacement_cm=d_cm, height_cm=h_cm,
         fast_slip_s=fast_s, slow_slip_s=slow_s,
         success_s=success, p_grasp_v=_p_grasp(meta), d_label=d_label, h_label=h_label)
+    start = _excerpt_start(rel, sig.get("object_pos"))
+    if start > rel[0]:
+        data = _window(data, start)
     return data, renderer, slips_from
+
+
+#: A trial longer than this is shown as an excerpt, like the paper's Fig. 3: from
+#: EXCERPT_LEAD_S before the object's last lift (the search, grasp and pick-up) to the end.
+EXCERPT_MIN_S = 25.0
+EXCERPT_LEAD_S = 12.0
+LIFT_M = 0.02
+
+
+def _excerpt_start(rel: np.ndarray, object_pos) -> float:
+    if object_pos is None or rel[-1] - rel[0] <= EXCERPT_MIN_S:
+        return float(rel[0])
+    pos = np.asarray(object_pos, dtype=float).reshape(len(rel), -1)
+    if pos.shape[1] < 3 or not np.isfinite(pos[0, 2]):
+        return float(rel[0])
+    with np.errstate(invalid="ignore"):
+        lifted = pos[:, 2] - pos[0, 2] > LIFT_M
+    onsets = np.flatnonzero(lifted & ~np.r_[False, lifted[:-1]])
+    if onsets.size == 0:
+        return float(rel[0])
+    return float(max(rel[0], rel[onsets[-1]] - EXCERPT_LEAD_S))
+
+
+def _window(d: F.TraceData, start: float) -> F.TraceData:
+    """The part of the traces from ``start`` (s) on; times stay those of the trial."""
+    import dataclasses
+    keep = d.t >= start
+    changes = {}
+    for f in dataclasses.fields(d):
+        value = getattr(d, f.name)
+        if isinstance(value, np.ndarray) and value.shape[:1] == d.t.shape and f.name != "t":
+            changes[f.name] = value[keep]
+    changes["t"] = d.t[keep]
+    if d.current_t is not None:
+        ck = d.current_t >= start
+        changes["current_t"], changes["current_a"] = d.current_t[ck], d.current_a[ck]
+    changes["fast_slip_s"] = d.fast_slip_s[d.fast_slip_s >= start]
+    changes["slow_slip_s"] = d.slow_slip_s[d.slow_slip_s >= start]
+    changes["excerpt_s"] = (float(start), float(d.t[-1]))
+    return dataclasses.replace(d, **changes)
 
 
 def _scene_section(model_xml: str | None, figdir: Path, notes: list[str]) -> str:
@@ -508,7 +558,10 @@ def _tables(folder: StudyFolder) -> list[str]:
     # MANOVA
     man = stats.get("manova") if isinstance(stats.get("manova"), dict) else None
     out.append("<h3>MANOVA of (score, time remaining)</h3>")
-    if man:
+    if man and man.get("not_computable"):
+        out.append(H.note(f"Not computable (n = {man.get('n', 'NA')}): "
+                          f"{T.not_computable_reason(man)}."))
+    elif man:
         rows, cls = [], []
         for key, label in (("pillai", "Pillai"), ("wilks", "Wilks"),
                            ("hotelling_lawley", "Hotelling–Lawley"), ("roy", "Roy")):
@@ -545,7 +598,8 @@ def _tables(folder: StudyFolder) -> list[str]:
             rows.append([label, str(e.get("n", "")), coef,
                          _pct(e.get("error_resubstitution")), _pct(e.get("error_loo")), paper])
         else:
-            reason = e.get("reason", "not computable") if isinstance(e, dict) else "not in stats.json"
+            reason = (T.not_computable_reason(e) or "not computable") if isinstance(e, dict) \
+                else "not in stats.json"
             rows.append([label, "", str(reason), "", "", paper])
     out.append(H.table(["DVs", "n", "coefficients b (scaled as MASS::lda)",
                         "error (resubstitution)", "error (leave-one-out)", "paper"], rows))
@@ -587,7 +641,10 @@ def _tables(folder: StudyFolder) -> list[str]:
     out.append("<h3>Nonparametric (robust) MANOVA of (score, fast slip rate, exploration rate)"
                "</h3>")
     np_m = stats.get("np_manova") if isinstance(stats.get("np_manova"), dict) else None
-    if np_m:
+    if np_m and np_m.get("not_computable"):
+        out.append(H.note(f"Not computable (n = {np_m.get('n', 'NA')}): "
+                          f"{T.not_computable_reason(np_m)}."))
+    elif np_m:
         rows, cls = [], []
         for key, label in (("anova_type", "ANOVA-type"), ("wilks_type", "Wilks' Λ-type"),
                            ("lawley_hotelling_type", "Lawley–Hotelling-type"),
@@ -670,8 +727,7 @@ def _survey_table(items: dict[str, dict]) -> str:
                       T.fmt_p(res["pvalue"]).removeprefix("p = ").removeprefix("p "),
                       T.fmt_num(res.get("r"))]
         else:
-            reason = (e.get(kind) or {}).get("not_computable", "") if isinstance(
-                e.get(kind), dict) else ""
+            reason = T.not_computable_reason(e[kind]) if isinstance(e.get(kind), dict) else ""
             cells += ["not computable" + (f": {reason}" if reason else ""), "", ""]
         pp = paper_lut.get(name.replace("_", " ").lower().replace("usage of ", ""))
         cells.append(f"{pp[4]}, p = {pp[5]:.2f}" if pp else "—")

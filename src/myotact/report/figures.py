@@ -25,6 +25,7 @@ FAST_SLIP_COLOR = "#c0392b"
 SLOW_SLIP_COLOR = "#8e44ad"
 PALMAR_COLOR = "#2e86c1"
 DORSAL_COLOR = "#d35400"
+_LEGEND_BOX = {"frameon": True, "framealpha": 0.9, "edgecolor": "none", "facecolor": "white"}
 _RC = {"font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsize": 8,
        "xtick.labelsize": 8, "ytick.labelsize": 8}
 
@@ -68,6 +69,7 @@ class TraceData:
     d_label: str = "displacement D from the end bin"
     h_label: str = "height H above the force plate"
     title: str = ""
+    excerpt_s: tuple[float, float] | None = None   # (start, end) when only part is shown
 
 
 def _plot_waveform(ax, t: np.ndarray, y: np.ndarray, color: str, bins: int = 2400) -> None:
@@ -113,7 +115,7 @@ def traces_figure(d: TraceData) -> Figure:
                             label="$u_o$ (open)")
                 ax.set_ylabel("command\n$u$ (0–1)")
                 ax.set_ylim(-0.05, 1.1)
-                ax.legend(loc="upper left", ncols=2, frameon=False)
+                ax.legend(loc="upper left", ncols=2, **_LEGEND_BOX)
             elif row == "a":
                 ax.plot(d.t, d.aperture_mm, color="#117a65", lw=1.0)
                 ax.set_ylabel("aperture\n$a$ (mm)")
@@ -131,7 +133,7 @@ def traces_figure(d: TraceData) -> Figure:
                         ax.plot(times, ys + 0.08 * max(np.nanmax(d.pressure_v), 0.1), marker,
                                 color=colour, ms=6, ls="none", label=label)
                 if len(d.fast_slip_s) or len(d.slow_slip_s):
-                    ax.legend(loc="upper left", frameon=False)
+                    ax.legend(loc="upper left", **_LEGEND_BOX)
                 ax.set_ylabel("pressure\n$p$ (V)")
             elif row == "x":
                 side = d.contact_side if d.contact_side is not None else \
@@ -143,7 +145,7 @@ def traces_figure(d: TraceData) -> Figure:
                         ax.plot(d.t, y, color=colour, lw=1.4, label=label)
                 ax.set_ylim(-0.05, 1.08)
                 ax.set_ylabel("contact\n$x$ (0–1)")
-                ax.legend(loc="upper left", ncols=2, frameon=False)
+                ax.legend(loc="upper left", ncols=2, **_LEGEND_BOX)
             elif row == "I":
                 _plot_waveform(ax, d.current_t, d.current_a, color="#922b21")
                 ax.set_ylabel("tactor\n$I$ (A)")
@@ -161,7 +163,7 @@ def traces_figure(d: TraceData) -> Figure:
                 ax.set_ylabel("object\n(cm)")
                 ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=2, frameon=False,
                           borderaxespad=0.1)
-        axes[-1].set_xlabel("time from trial start (s)")
+        axes[-1].set_xlabel("time from trial start (s)" + (" — excerpt" if d.excerpt_s else ""))
         span = float(d.t[-1] - d.t[0])
         axes[-1].set_xlim(d.t[0], d.t[-1] + 0.015 * span)  # room for the success line
         handles = [Line2D([], [], color="black", ls=":", label="success")] \

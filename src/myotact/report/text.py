@@ -87,10 +87,20 @@ def test_entry(stats: dict | None, section: str, key: str | None = None,
         return None, "not in stats.json"
     missing = [k for k in need if not finite(node.get(k))]
     if missing:
-        reason = node.get("not_computable") or node.get("reason") or node.get("error") or \
-            f"no finite {', '.join(missing)}"
+        reason = not_computable_reason(node) or f"no finite {', '.join(missing)}"
         return None, f"not computable: {reason}"
     return node, ""
+
+
+def not_computable_reason(node: dict) -> str:
+    """The reason a result was not computable: stats.json writes ``{"n", "not_computable":
+    true, "reason": "..."}`` (an older form put the reason in ``not_computable``)."""
+    flag = node.get("not_computable")
+    for value in (node.get("reason"), flag if isinstance(flag, str) else None,
+                  node.get("error")):
+        if isinstance(value, str) and value:
+            return value
+    return "not computable" if flag else ""
 
 
 # --------------------------------------------------------------------------- prose
