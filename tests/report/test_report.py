@@ -356,3 +356,15 @@ def test_report_of_sessions_written_by_the_study_package(tmp_path):
     row = trials[(trials["participant"] == m.group(1)) & (trials["trial"] == int(m.group(2)))]
     assert float(row["fast_slip_rate"].iloc[0]) > 0
     assert (root / "figures" / FIGURE_NAMES["performance"]).is_file()
+
+
+def test_one_group_only_and_single_participant(tables_only):
+    p = tables_only / "participants.csv"
+    lines = p.read_text().splitlines()
+    p.write_text("\n".join([lines[0]] + [l for l in lines[1:] if ",standard," in l][:1]) + "\n")
+    (tables_only / "stats.json").unlink()
+    html_path = build_report(tables_only)
+    text = _plain(_html(html_path))
+    assert "1 participants (1 standard, 0 tactile)" in text
+    for name in ("performance", "explore"):
+        assert (tables_only / "figures" / FIGURE_NAMES[name]).is_file()
