@@ -264,7 +264,8 @@ def performance_figure(participants: pd.DataFrame, stats: dict | None,
                                   _group_stats(stats, metric))
         axes[1].set_ylim(-0.03, 1.05)
         axes[1].set_yticks([0, 1 / 3, 2 / 3, 1], ["0.00", "0.33", "0.67", "1.00"])
-        axes[2].set_ylim(bottom=0)
+        top = axes[2].get_ylim()[1]
+        axes[2].set_ylim(-0.03 * top, top)   # points at 0 s (failures) fully visible
         ax = axes[3]
         for cond in ("standard", "tactile"):
             sub = participants[participants["condition"] == cond]
@@ -275,14 +276,15 @@ def performance_figure(participants: pd.DataFrame, stats: dict | None,
                        linewidth=0.4, label=f"{st['label']} (n = {int(ok.sum())})")
         boundary = _lda_boundary(participants, stats)
         if boundary is not None:
-            xs = np.linspace(0, time_limit_s / 2, 50)
+            xs = np.linspace(0, time_limit_s, 61)
             ys = boundary(xs)
             ax.plot(xs, ys, color="#555555", ls="--", lw=0.9, label="LDA boundary")
         ax.set_xlabel("time remaining (s)")
         ax.set_ylabel("score")
         ax.set_ylim(-0.03, 1.05)
         tr = participants["time_remaining"].to_numpy(float)
-        ax.set_xlim(0, max(5.0, float(np.nanmax(tr, initial=0)) * 1.1))
+        right = max(5.0, float(np.nanmax(tr, initial=0)) * 1.1)
+        ax.set_xlim(-0.03 * right, right)
         ax.set_title("(d) Score vs time remaining", loc="left")
         ax.legend(loc="lower right", frameon=False)
         _tidy(ax)
