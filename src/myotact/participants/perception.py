@@ -92,6 +92,7 @@ class TactorPerception:
         self._amp_peak = 0.0
         self._side_decided = False
         self._sweep_need = 1.0
+        self._last_x_t = 0.0
 
     def set_trial(self, trial: int) -> None:
         self.trial = trial
@@ -144,6 +145,14 @@ class TactorPerception:
             i_hat = self._amp_peak * math.exp(self._rng.normal(0.0, w))
             x_hat = min(1.0, max(0.0, 1.0 - (i_hat / _A_REF) ** 2))
             self._delay.append((t + p.reaction_s, ("side", side, x_hat)))
+            self._last_x_t = t
+        if (self._raw_on and self._side_decided and t - self._last_x_t >= 0.5):
+            # a held contact: the intensity keeps telling where it is
+            self._last_x_t = t
+            w = p.jnd_intensity_db / 20.0 * math.log(10.0)
+            i_hat = amp * math.exp(self._rng.normal(0.0, w))
+            x_hat = min(1.0, max(0.0, 1.0 - (i_hat / _A_REF) ** 2))
+            self._delay.append((t + p.reaction_s, ("x", 0, x_hat)))
         if self._raw_on and hz > 0 and (self.carrier_hz - hz) / self.carrier_hz > self._sweep_need:
             self._sweep_need = float("inf")
             self._delay.append((t + p.reaction_s, ("grasp", 0, 0.0)))
@@ -158,6 +167,8 @@ class TactorPerception:
                 pc.felt, pc.offset_t, pc.grasp, pc.side = False, t, False, 0
             elif kind == "side" and pc.felt:
                 pc.side, pc.x_hat = a, b
+            elif kind == "x" and pc.felt and pc.side:
+                pc.x_hat = 0.5 * (pc.x_hat + b) if math.isfinite(pc.x_hat) else b
             elif kind == "grasp" and pc.felt:
                 pc.grasp = True
         return pc

@@ -421,8 +421,11 @@ class Policy:
                 g[2] = self._target[2]
                 self._move(t, g, p.approach_speed_m_s)
             elif done:
-                self._move(t, self._place_goal - np.array([0.0, 0.0, 0.01]),
-                           p.approach_speed_m_s)
+                goal = self._place_goal - np.array([0.0, 0.0, 0.01])
+                if p.tactile and felt and tp.side == 1 and math.isfinite(tp.x_hat):
+                    # the felt contact location says where the object sits along the fingers
+                    goal = goal + (k.x_good - tp.x_hat) * k.finger_length_m * self._a
+                self._move(t, goal, p.approach_speed_m_s)
                 self._enter(Phase.LOWER, t)
         elif ph == Phase.LOWER:
             if self._lost(pr, tp, t):
@@ -559,7 +562,7 @@ class Policy:
         self._load_ref = [slow, fast, t0]
         # the hand got suddenly lighter (the 100 g object weighs 1 N; wrist_force_n is the
         # hand's pull on the arm, −z down) by more than the participant notices
-        return t - t0 > 0.3 and fast - slow > 0.5 * self.cues.p.wrist_force_threshold_n
+        return t - t0 > 0.3 and fast - slow > 1.5 * self.cues.p.wrist_force_threshold_n
 
     def _after_drop(self, t: float) -> None:
         """Re-grasp after a drop: the object fell near where the hand is."""
