@@ -200,6 +200,7 @@ class Policy:
         self._last_t = 0.0
         self._last_intent_t = -1.0
         self._rezero_leg = 0
+        self._quiet = 0.0
         self._new_belief(first=True)
 
     # -- beliefs ----------------------------------------------------------------------------
@@ -307,8 +308,11 @@ class Policy:
         self._last_t = t
         p, k = self.p, self.k
         # the motor's sound stops while flexing: a stall, or the over-grasp reflex easing it off
-        stopped = pr.stalled or (self.phase == Phase.CLOSE
-                                 and t - self.t_phase > 0.3 and abs(pr.finger_speed_m_s) < 0.01)
+        # (only once the fingers have moved: a motor just starting is not a stall)
+        # and the sound must stay off for 0.1 s: a brief pause of the fingers is not a stall
+        quiet = pr.stalled or (self.phase == Phase.CLOSE and abs(pr.finger_speed_m_s) < 0.01)
+        self._quiet = self._quiet + dt if quiet else 0.0
+        stopped = (self.phase != Phase.CLOSE or self._travel > 0.005) and self._quiet >= 0.1
         self.cues.update(t, stopped, pr.wrist_force_n)
         done = self._seg_update(t)
         s_f = s_x = 0.0

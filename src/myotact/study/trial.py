@@ -280,7 +280,16 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
         attempts=int(participant.policy.n_attempts), condition=participant.condition,
         participant=participant.id, milestone_times_s=tuple(res.milestone_times_s),
         extra={"look_away": float(1.0 - gaze[:n].mean()) if n else math.nan,
-               "phases": _transitions(phases)})
+               "phases": _transitions(phases),
+               "exploration_s": _exploration_s(phases, period * TICK_S)})
+
+
+def _exploration_s(phases, period_s: float) -> float:
+    """Time the participant spent reaching, approaching, closing and backing off (searching for
+    a grasp), s."""
+    from myotact.participants.policy import Phase
+    explore = {int(Phase.REACH), int(Phase.APPROACH), int(Phase.CLOSE), int(Phase.BACKOFF)}
+    return float(sum(period_s for _, ph in phases if ph in explore))
 
 
 def _transitions(phases):
