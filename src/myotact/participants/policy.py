@@ -173,13 +173,18 @@ class Policy:
     """One participant's behaviour in one trial (create per trial)."""
 
     def __init__(self, params: PolicyParams, know: TaskKnowledge, rng: np.random.Generator,
-                 intent_for_s, cues: CuePerception, reaction_s: float = 0.4):
+                 intent_for_s, cues: CuePerception, reaction_s: float = 0.4,
+                 vision: bool = False):
         self.p = params
         self.k = know
         self.rng = rng
         self.intent_for_s = intent_for_s   # callable: (S_flexor_target, S_extensor_target) → (a_f, a_x)
         self.cues = cues
         self._reaction = reaction_s
+        #: practice with vision: the hand and object are watched, so reach and placement
+        #: errors are those of visually guided movement (× 0.2) and the gaze is on the hand
+        self.vision = bool(vision)
+        self._err = 0.2 if self.vision else 1.0
         self.phase = Phase.START
         self.t_phase = 0.0
         self.n_attempts = 0
@@ -211,21 +216,23 @@ class Policy:
         n = np.array([-a[1], a[0], 0.0])
         reach = np.asarray(k.grasp_pos) - np.asarray(k.home_pos)
         dist = float(np.linalg.norm(reach[:2]))
-        along = p.bias_along_m + self.rng.normal(0.0, p.sd_along_frac * dist)
-        side = p.bias_lateral_m + dist * math.tan(math.radians(self.rng.normal(0.0, p.sd_lateral_deg)))
-        up = self.rng.normal(0.0, p.sd_height_m)
+        e = self._err
+        along = e * (p.bias_along_m + self.rng.normal(0.0, p.sd_along_frac * dist))
+        side = e * (p.bias_lateral_m
+                    + dist * math.tan(math.radians(self.rng.normal(0.0, p.sd_lateral_deg))))
+        up = e * self.rng.normal(0.0, p.sd_height_m)
         u = reach[:2] / max(dist, 1e-9)
         u3 = np.array([u[0], u[1], 0.0])
         v3 = np.array([-u[1], u[0], 0.0])
         self.belief = np.asarray(k.grasp_pos, float) + along * u3 + side * v3 + up * np.array([0, 0, 1.0])
-        self._yaw = math.radians(self.rng.normal(0.0, p.sd_yaw_deg))
+        self._yaw = e * math.radians(self.rng.normal(0.0, p.sd_yaw_deg))
         self._grasp_quat = _quat_yaw(np.asarray(k.grasp_quat, float), self._yaw)
         self._a = a
         self._n = n
         self.search_offsets = self._search_pattern()
         self.n_search = 0
         self._bin_shift = np.asarray(k.place_pos, float) - np.asarray(k.grasp_pos, float)
-        self._place_err = self.rng.normal(0.0, p.place_sd_m, 3) * np.array([1, 1, 0.3])
+        self._place_err = e * self.rng.normal(0.0, p.place_sd_m, 3) * np.array([1, 1, 0.3])
         self.place_belief = np.asarray(k.place_pos, float) + self._place_err
 
     def _search_pattern(self) -> list:
@@ -293,6 +300,8 @@ class Policy:
 
     # -- gaze ------------------------------------------------------------------------------
     def _gaze(self, t: float, dt: float) -> bool:
+        if self.vision:
+            return False
         if t < self.glance_until:
             return False
         rate = self.p.look_away_rate_hz * (self.p.look_away_boost if t < self.boost_until else 1.0)

@@ -230,14 +230,15 @@ class Participant:
 
     # -- trials ----------------------------------------------------------------------------
     def begin_trial(self, knowledge: TaskKnowledge, rng: np.random.Generator,
-                    trial_index: int | None = None, carrier_hz: float = 250.0) -> None:
+                    trial_index: int | None = None, carrier_hz: float = 250.0,
+                    vision: bool = False) -> None:
         idx = self.trials_done if trial_index is None else trial_index
         p = self.params
         self.tactor = TactorPerception(p.perception, rng, trial=idx, carrier_hz=carrier_hz) \
             if self.tactile else None
         cues = CuePerception(p.perception, rng)
         self.policy = Policy(p.policy, knowledge, rng, self.intent_for_s, cues,
-                             reaction_s=p.perception.reaction_s)
+                             reaction_s=p.perception.reaction_s, vision=vision)
         self._action = None
 
     def end_trial(self) -> None:

@@ -140,14 +140,16 @@ def calibrate_participant(participant, config, window_s: float | None = None,
 
 def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
               rng: np.random.Generator, scorer=None, trial_index: int | None = None,
-              reset: bool = True, record: bool = True, render_current: bool = True
-              ) -> TrialResult:
+              reset: bool = True, record: bool = True, render_current: bool = True,
+              vision: bool = False) -> TrialResult:
     """Run one trial of the reach-to-pick-and-place task in the closed loop.
 
     ``participant`` is calibrated (:func:`calibrate_participant`) and ``controller`` carries its
     calibration. ``rng`` drives the participant's sensory and motor noise of this trial; the
     same participant state, bench seed and rng give the same trial. The trial ends on success
     (the :class:`TrialScorer`, the experimenter's button) or at ``limit_s``.
+    ``vision=True`` is the practice with vision (paper §II-D-2): visually guided reach and
+    placement errors, gaze on the hand.
     """
     from myotact.control import EnvelopeFilter, TactorSynth
     from myotact.devices.bench import BenchDevice
@@ -166,7 +168,8 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
     else:
         scorer.reset()
     know = task_knowledge(bench)
-    participant.begin_trial(know, rng, trial_index, carrier_hz=cfg.feedback.carrier_hz)
+    participant.begin_trial(know, rng, trial_index, carrier_hz=cfg.feedback.carrier_hz,
+                            vision=vision)
     device = BenchDevice(bench, None)
 
     period = max(1, int(round(participant.params.policy.period_s / TICK_S)))
