@@ -288,7 +288,7 @@ class ParticipantsConfig:
                                       "direction", lo=0.0, hi=45.0)
     reach_sd_yaw_deg: float = key(8.0, "deg", "variable error of the wrist orientation",
                                   lo=0.0, hi=90.0)
-    place_sd_m: float = key(0.012, "m", "variable error of the remembered end-bin position",
+    place_sd_m: float = key(0.007, "m", "variable error of the remembered end-bin position",
                             lo=0.0, hi=0.2)
     skill_sigma_log: float = key(0.3, "1", "between-subject σ of log skill (speeds, "
                                  "search step)", lo=0.0, hi=3.0)

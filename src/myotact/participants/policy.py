@@ -136,8 +136,8 @@ class PolicyParams:
     # exploration strategy
     search_step_m: float = 0.015         # lateral step of the search pattern
     search_max: int = 30
-    x_tolerance: float = 0.2             # |x̂ − x_good| accepted as a good grasp (tactile)
-    max_adjust: int = 3                  # re-grasps after a felt poor location, per attempt
+    x_tolerance: float = 0.25            # |x̂ − x_good| accepted as a good grasp (tactile)
+    max_adjust: int = 2                  # re-grasps after a felt poor location, per attempt
     grasp_confidence: float = 0.75       # standard: closing-travel fraction read as "holding"
     travel_noise: float = 0.2            # noise of the travel estimated from the motor sound
     wait_s: float = 2.0                  # after release, wait for the experimenter
@@ -152,8 +152,8 @@ class PolicyParams:
 
 
 #: where a participant feels for the end bin after landing on its rim (m, world x/y)
-_RIM_PATTERN = ((0.01, 0.0), (-0.01, 0.0), (0.0, 0.01), (0.0, -0.01), (0.015, 0.015),
-                (-0.015, -0.015))
+_RIM_PATTERN = ((0.007, 0.0), (-0.007, 0.0), (0.0, 0.007), (0.0, -0.007), (0.007, 0.007),
+                (-0.007, -0.007), (0.007, -0.007), (-0.007, 0.007), (0.012, 0.0), (-0.012, 0.0))
 
 
 def _min_jerk(s: float) -> float:
@@ -437,7 +437,8 @@ class Policy:
                 goal = self._place_goal - np.array([0.0, 0.0, 0.01])
                 if p.tactile and felt and tp.side == 1 and math.isfinite(tp.x_hat):
                     # the felt contact location says where the object sits along the fingers
-                    goal = goal + (k.x_good - tp.x_hat) * k.finger_length_m * self._a
+                    # (hedged: half the felt offset, the estimate is noisy)
+                    goal = goal + 0.5 * (k.x_good - tp.x_hat) * k.finger_length_m * self._a
                 self._move(t, goal, p.approach_speed_m_s)
                 self._enter(Phase.LOWER, t)
         elif ph == Phase.LOWER:
