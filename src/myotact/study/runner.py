@@ -229,10 +229,15 @@ def finish_study(out_dir: str | Path, *, seed: int, workers: int, wall_s: float,
         analyse = None
         notes.append("stats.json skipped: myotact.stats.analyse is not available in this build")
     if analyse is not None:
-        res = analyse(parts_df, permutations=permutations, seed=seed)
-        tmp = out / "stats.json.part"
-        tmp.write_text(json.dumps(_json_safe(res.to_dict()), indent=2, allow_nan=False) + "\n")
-        tmp.replace(out / "stats.json")
+        try:
+            res = analyse(parts_df, permutations=permutations, seed=seed)
+        except Exception as exc:     # the sessions and tables stand; say what failed
+            notes.append(f"stats.json not written: myotact.stats.analyse failed: {exc}")
+        else:
+            tmp = out / "stats.json.part"
+            tmp.write_text(json.dumps(_json_safe(res.to_dict()), indent=2, allow_nan=False)
+                           + "\n")
+            tmp.replace(out / "stats.json")
     try:
         from myotact.report import build_report
     except ImportError:
@@ -240,7 +245,10 @@ def finish_study(out_dir: str | Path, *, seed: int, workers: int, wall_s: float,
         notes.append("report.html skipped: myotact.report.build_report is not available in "
                       "this build")
     if build_report is not None:
-        build_report(out)
+        try:
+            build_report(out)
+        except Exception as exc:
+            notes.append(f"report.html not built: {exc}; `myotact report {out}` rebuilds it")
     for note in notes:
         warnings.warn(note)
     run = {"software_version": __version__, "seed": int(seed),
