@@ -50,6 +50,7 @@ def test_finish_study_writes_the_study_folder(tmp_path):
     assert run == json.loads((tmp_path / "run.json").read_text())
     assert run["participants"] == 8 and run["trials"] == 3 and run["steps"] == 8 * 3000
     assert run["simulated_s"] == pytest.approx(8 * 103.0)
+    assert (tmp_path / "report.html").exists()                # myotact.report.build_report
     stats = json.loads((tmp_path / "stats.json").read_text())
     assert stats["n_participants"] == 8
     assert stats["welch"]["fast_slip_rate"]["n"] == 7          # P03 missing, not zero

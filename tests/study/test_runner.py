@@ -44,13 +44,14 @@ def test_worker_count_does_not_change_results(tmp_path):
     from myotact.study.runner import run_study
     cfg, _ = tiny_config(tmp_path)
     a = run_study(tmp_path / "a", participants=2, trials=2, seed=3, workers=1, config=cfg,
-                  progress=False, permutations=0)
+                  progress=False, permutations=0, report=False)
     import io
 
     from rich.console import Console
     log = io.StringIO()
     b = run_study(tmp_path / "b", participants=2, trials=2, seed=3, workers=2, config=cfg,
-                  progress=True, console=Console(file=log, width=100), permutations=0)
+                  progress=True, console=Console(file=log, width=100), permutations=0,
+                  report=False)
     assert "done: 2/2 participants" in log.getvalue()          # progress lines in a log file
     assert files(tmp_path / "a") == files(tmp_path / "b")
     assert a["steps"] == b["steps"] > 0 and a["simulated_s"] == b["simulated_s"]
@@ -64,7 +65,7 @@ def test_interrupted_study_resumes_with_the_same_results(tmp_path):
     from myotact.study.recording import SessionReader
     cfg, cfg_path = tiny_config(tmp_path)
     args = ["--participants", "2", "--trials", "2", "--seed", "4", "--workers", "1",
-            "--config", str(cfg_path), "--quiet"]
+            "--config", str(cfg_path), "--quiet", "--no-report"]
     ref = CliRunner().invoke(study_cmd, ["--out", str(tmp_path / "ref"), *args])
     assert ref.exit_code == 0, ref.output
     out = tmp_path / "cut"

@@ -22,8 +22,10 @@ import click
                                                          path_type=Path),
               default=None, help="TOML config file (default: the built-in defaults).")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
+@click.option("--no-report", is_flag=True,
+              help="Skip report.html (build it later with `myotact report DIR`).")
 def study(out_dir: Path, participants: int | None, trials: int | None, seed: int,
-          workers: int | None, config_path: Path | None, quiet: bool) -> None:
+          workers: int | None, config_path: Path | None, quiet: bool, no_report: bool) -> None:
     """Run the simulated study (default 16 participants × 20 trials), then stats and report."""
     from rich.console import Console
 
@@ -40,7 +42,8 @@ def study(out_dir: Path, participants: int | None, trials: int | None, seed: int
         warnings.simplefilter("always")
         try:
             run = run_study(out_dir, participants=participants, trials=trials, seed=seed,
-                            workers=workers, config=cfg, progress=not quiet, console=console)
+                            workers=workers, config=cfg, progress=not quiet, console=console,
+                            report=not no_report)
         except (StudyError, SessionFileError, ConfigError, ValueError) as exc:
             raise click.ClickException(str(exc)) from None
     for w in caught:

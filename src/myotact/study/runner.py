@@ -76,7 +76,7 @@ def _check_existing(path: Path, participant, seed: int, trials: int, config_text
 def run_study(out_dir: str | Path = "myotact-study", *, participants: int | None = None,
               trials: int | None = None, seed: int = 0, workers: int | None = None,
               config: Config | None = None, progress: bool = True, console=None,
-              permutations: int = 10000,
+              permutations: int = 10000, report: bool = True,
               on_session: Callable[[str], None] | None = None) -> dict:
     """Run (or resume) the study in ``out_dir``; returns the contents of run.json."""
     from myotact.participants import draw_cohort
@@ -139,7 +139,7 @@ def run_study(out_dir: str | Path = "myotact-study", *, participants: int | None
             _run_sessions(todo, run_cfg, seed, sessions, n_trials, failed, min(w, len(todo)),
                           lambda: bar.advance(t_trial), session_done)
     return finish_study(out, seed=seed, workers=w, wall_s=time.perf_counter() - wall0,
-                        config=cfg, permutations=permutations, console=console)
+                        config=cfg, permutations=permutations, report=report)
 
 
 def _run_sessions(todo, cfg, seed, sessions: Path, n_trials: int, failed, workers: int,
@@ -206,8 +206,9 @@ def _json_safe(x: Any) -> Any:
 
 def finish_study(out_dir: str | Path, *, seed: int, workers: int, wall_s: float,
                  config: Config | None = None, permutations: int = 10000,
-                 console=None) -> dict:
-    """Tables, stats.json, report and run.json of a study folder whose sessions are done."""
+                 report: bool = True) -> dict:
+    """Tables, stats.json, report (unless ``report`` is false) and run.json of a study folder
+    whose sessions are done."""
     from myotact.study.metrics import study_tables, write_tables
     from myotact.study.recording import SessionReader
 
@@ -242,9 +243,10 @@ def finish_study(out_dir: str | Path, *, seed: int, workers: int, wall_s: float,
         from myotact.report import build_report
     except ImportError:
         build_report = None
-        notes.append("report.html skipped: myotact.report.build_report is not available in "
-                      "this build")
-    if build_report is not None:
+        if report:
+            notes.append("report.html skipped: myotact.report.build_report is not available "
+                         "in this build")
+    if build_report is not None and report:
         try:
             build_report(out)
         except Exception as exc:
