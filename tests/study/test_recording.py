@@ -184,3 +184,20 @@ def test_finish_marks_the_session_complete(tmp_path):
     assert r.finished and r.meta["simulated_s"] == 123.5 and r.meta["participant_seed"] == 12345
     with pytest.raises(SessionFileError, match="closed"):
         w.write_trial(2, attrs(2), sig, t)
+
+
+def test_writer_waits_for_a_reader_holding_the_file(tmp_path):
+    """Another process holding the file open (polling progress) must not make the writer fail:
+    HDF5's file lock is waited for."""
+    p = tmp_path / "P08.h5"
+    w = SessionWriter(p, "P08", "standard", 0, None)
+    t, sig = trial_data(50, 0)
+    code = f"import h5py, time, sys\nf = h5py.File({str(p)!r}, 'r')\nprint('open', flush=True)\n" \
+           "time.sleep(1.0)\nf.close()\n"
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "open"
+        w.write_trial(1, attrs(1), sig, t)        # waits for the lock, then writes
+    finally:
+        proc.wait(10)
+    assert SessionReader(p).trials() == [1]

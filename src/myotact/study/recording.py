@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+import time
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -52,14 +53,25 @@ def _trial_name(index: int) -> str:
     return f"{int(index):03d}"
 
 
+#: How long to wait for a session file locked by another process (a reader polling progress
+#: while the writer appends a trial, or the other way round), s.
+LOCK_WAIT_S = 10.0
+
+
 def _open(path: Path, mode: str) -> h5py.File:
-    try:
-        return h5py.File(path, mode)
-    except FileNotFoundError:
-        raise SessionFileError(f"{path}: no such session file") from None
-    except OSError as exc:
-        raise SessionFileError(f"{path}: not a readable HDF5 session file (truncated, locked or "
-                               f"foreign): {exc}") from None
+    deadline = time.monotonic() + LOCK_WAIT_S
+    while True:
+        try:
+            return h5py.File(path, mode)
+        except FileNotFoundError:
+            raise SessionFileError(f"{path}: no such session file") from None
+        except OSError as exc:
+            locked = "lock" in str(exc).lower()
+            if locked and time.monotonic() < deadline:
+                time.sleep(0.05)
+                continue
+            raise SessionFileError(f"{path}: not a readable HDF5 session file (truncated, "
+                                   f"locked or foreign): {exc}") from None
 
 
 def _attr(v: Any) -> Any:
