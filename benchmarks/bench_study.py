@@ -3,7 +3,8 @@
     PYTHONPATH=src python benchmarks/bench_study.py [--participants 2] [--trials 2]
         [--workers 1] [--seed 0] [--out DIR] [--full-practice]
 
-Runs ``run_study`` in a fresh folder, then, in the same run, times bare ``mujoco.mj_step`` of
+Runs ``run_study`` in a fresh folder (sessions, tables, stats; the report is built and timed
+separately, as its cost does not grow with the study), then, in the same run, times bare ``mujoco.mj_step`` of
 the very model that was simulated (``/meta/model_xml`` of a session) for a sample of steps, and
 prints: steps, simulated seconds, wall time, bare-physics steps/s, the bare-physics time of the
 study's steps (one core), and the ratios
@@ -71,7 +72,12 @@ def main() -> None:
         tmp = None if args.out else out
         run = run_study(out, participants=args.participants, trials=args.trials,
                         seed=args.seed, workers=args.workers, config=cfg, progress=False,
-                        permutations=999)
+                        permutations=999, report=False)
+        t0 = time.perf_counter()
+        from myotact.report import build_report
+        build_report(out)
+        report_s = time.perf_counter() - t0
+        print(f"report.html + figures: {report_s:.1f} s (not in the wall time below)")
     session = sorted((out / "sessions").glob("*.h5"))[0]
     with h5py.File(session) as f:
         xml = f["meta/model_xml"][()].decode()
