@@ -6,8 +6,8 @@
     bench.set_motor(0.5)                           # net motor command, −1 (open) .. 1 (close)
     bench.step()                                   # 1 ms
     pressure_v, contact_v = bench.sensor_volts()   # what the controller sees
-    bench.truth()                                  # motion capture and force plate (recording, scoring)
-    bench.proprioception()                         # what the person senses of their own arm and hand
+    bench.truth()                                  # motion capture, force plate (recording/scoring)
+    bench.proprioception()                         # what a person senses of own arm and hand
 
 The per-tick path (``set_motor``, ``step``, ``sensor_volts``) reads touch sensors declared in the
 model (``sensordata``) and does a few float operations; nothing scans contacts in Python.
@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from myotact.bench import geometry as geo
-from myotact.bench.handgen import HandShape, strip_axis, strip_site_table
+from myotact.bench.handgen import HandShape, finger_polyline, strip_axis, strip_site_table
 from myotact.bench.scene import build_spec, motor_constants
 from myotact.bench.sensors import strip_s
 from myotact.config import Config
@@ -97,6 +97,7 @@ class Bench:
         shape = HandShape()
         _, u, self.finger_length_m = strip_axis(shape)
         self._strip_u = np.array([u[0], u[1], 0.0])
+        self._finger_pts = np.array(finger_polyline(shape))
         self.spec = build_spec(cfg, finger_length_m=self.finger_length_m)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
@@ -120,6 +121,7 @@ class Bench:
         self._strip_x = np.array([table[n][1] for n in names])
         self._strip_coord = np.array([strip_s(table[n][0], table[n][1], s_tip) for n in names])
         self._n_palmar = int(np.sum(self._strip_side == 1))
+        self._i_fcontact = adr("finger_contact")
         self._i_fangle = adr("finger_angle")
         self._i_fspeed = adr("finger_speed")
         self._i_torque = adr("motor_torque")
@@ -180,12 +182,7 @@ class Bench:
 
     # ------------------------------------------------------------------------------------
     def _make_geometry(self) -> geo.Geometry:
-        d = mujoco.MjData(self.model)
-        mujoco.mj_kinematics(self.model, d)
-        open_ap = float(np.linalg.norm(d.site("finger_tip").xpos - d.site("thumb_tip").xpos))
-        return geo.nominal_geometry(finger_length_m=self.finger_length_m,
-                                    open_aperture_m=open_ap,
-                                    closing_speed_m_s=self.config.bench.finger_speed_m_s)
+        return geo.nominal_geometry(closing_speed_m_s=self.config.bench.finger_speed_m_s)
 
     def _measure_tare(self):
         """Force plate reading with nothing on it (plate and bins only)."""
@@ -204,8 +201,17 @@ class Bench:
     def time(self) -> float:
         return float(self.data.time)
 
-    def reset(self) -> None:
-        """Object upright in the start bin (placement jitter from the seed), hand open at home."""
+    def reset(self, seed: int | None = None) -> None:
+        """Object upright in the start bin (placement jitter from the seed), hand open at home.
+
+        With ``seed`` the bench's generator is re-seeded first (a trial that can be re-run
+        alone: the same seed gives the same placement and sensor noise); without, the stream
+        continues.
+        """
+        if seed is not None:
+            self.seed = seed
+            self._rng = np.random.default_rng(seed)
+            self._k = _NOISE_BLOCK
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         g = self.geometry
@@ -290,7 +296,7 @@ class Bench:
     def sensor_volts(self) -> tuple[float, float]:
         """``(pressure_v, contact_v)`` as the ADC reads them: divider and strip, noise, 12 bit.
 
-        Per call: one read of the thumb pad's touch sensor, one 2×32 product over the strip's
+        Per call: one read of the thumb pad's touch sensor, one 2×34 product over the strip's
         touch sensors (total force and force moment along the strip), a pair of precomputed
         noise samples, and float arithmetic.
         """
@@ -314,8 +320,8 @@ class Bench:
                           + self._pn * self._noise[2 * k])
         # contact-location strip: force-weighted mean strip coordinate
         c = 0.0
-        if not self._cfail:
-            ftot, fmom = (self._strip_mat @ sd[self._strip]).tolist()
+        if not self._cfail and sd[self._i_fcontact] > 0.0:
+            ftot, fmom = np.dot(self._strip_mat, sd[self._strip]).tolist()
             if ftot >= self._fmin:
                 c = self._adc(self._vlo + fmom / ftot * self._vspan
                               + self._cn * self._noise[2 * k + 1])
@@ -437,8 +443,7 @@ class Bench:
         return out
 
     def _palmar_side(self, local: np.ndarray) -> bool:
-        from myotact.bench.handgen import finger_polyline
-        pts = np.array(finger_polyline(HandShape()))
+        pts = self._finger_pts
         # nearest segment; palmar = right of the segment direction (towards −y of the finger)
         best, side = math.inf, True
         for a, b in zip(pts[:-1], pts[1:]):
@@ -451,6 +456,25 @@ class Bench:
                 cross = ab[0] * (local[1] - a[1]) - ab[1] * (local[0] - a[0])
                 side = cross < 0
         return side
+
+    def state(self) -> np.ndarray:
+        """The full physics state (MuJoCo ``mjSTATE_FULLPHYSICS``: time, positions, velocities,
+        actuator activation, mocap target, ...): snapshot it during a trial to render a video
+        later with :meth:`set_state` and :meth:`render`."""
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        out = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, out, spec)
+        return out
+
+    def set_state(self, state) -> None:
+        """Restore a :meth:`state` snapshot (and recompute the derived quantities)."""
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        state = np.asarray(state, dtype=float)
+        n = mujoco.mj_stateSize(self.model, spec)
+        if state.shape != (n,):
+            raise ValueError(f"state of shape {state.shape}: expected ({n},) from Bench.state()")
+        mujoco.mj_setState(self.model, self.data, state, spec)
+        mujoco.mj_forward(self.model, self.data)
 
     def model_xml(self) -> str:
         """The complete, self-contained MJCF of the simulated scene (for the recording)."""

@@ -136,8 +136,8 @@ class PolicyParams:
     # exploration strategy
     search_step_m: float = 0.015         # lateral step of the search pattern
     search_max: int = 30
-    x_tolerance: float = 0.2             # |x̂ − x_good| accepted as a good grasp (tactile)
-    max_adjust: int = 3                  # re-grasps after a felt poor location, per attempt
+    x_tolerance: float = 0.25            # |x̂ − x_good| accepted as a good grasp (tactile)
+    max_adjust: int = 2                  # re-grasps after a felt poor location, per attempt
     grasp_confidence: float = 0.75       # standard: closing-travel fraction read as "holding"
     travel_noise: float = 0.2            # noise of the travel estimated from the motor sound
     wait_s: float = 2.0                  # after release, wait for the experimenter
@@ -152,8 +152,8 @@ class PolicyParams:
 
 
 #: where a participant feels for the end bin after landing on its rim (m, world x/y)
-_RIM_PATTERN = ((0.01, 0.0), (-0.01, 0.0), (0.0, 0.01), (0.0, -0.01), (0.015, 0.015),
-                (-0.015, -0.015))
+_RIM_PATTERN = ((0.007, 0.0), (-0.007, 0.0), (0.0, 0.007), (0.0, -0.007), (0.007, 0.007),
+                (-0.007, -0.007), (0.007, -0.007), (-0.007, 0.007), (0.012, 0.0), (-0.012, 0.0))
 
 
 def _min_jerk(s: float) -> float:
@@ -173,13 +173,18 @@ class Policy:
     """One participant's behaviour in one trial (create per trial)."""
 
     def __init__(self, params: PolicyParams, know: TaskKnowledge, rng: np.random.Generator,
-                 intent_for_s, cues: CuePerception, reaction_s: float = 0.4):
+                 intent_for_s, cues: CuePerception, reaction_s: float = 0.4,
+                 vision: bool = False):
         self.p = params
         self.k = know
         self.rng = rng
         self.intent_for_s = intent_for_s   # callable: (S_flexor_target, S_extensor_target) → (a_f, a_x)
         self.cues = cues
         self._reaction = reaction_s
+        #: practice with vision: the hand and object are watched, so reach and placement
+        #: errors are those of visually guided movement (× 0.2) and the gaze is on the hand
+        self.vision = bool(vision)
+        self._err = 0.2 if self.vision else 1.0
         self.phase = Phase.START
         self.t_phase = 0.0
         self.n_attempts = 0
@@ -200,6 +205,7 @@ class Policy:
         self._last_t = 0.0
         self._last_intent_t = -1.0
         self._rezero_leg = 0
+        self._quiet = 0.0
         self._new_belief(first=True)
 
     # -- beliefs ----------------------------------------------------------------------------
@@ -210,21 +216,23 @@ class Policy:
         n = np.array([-a[1], a[0], 0.0])
         reach = np.asarray(k.grasp_pos) - np.asarray(k.home_pos)
         dist = float(np.linalg.norm(reach[:2]))
-        along = p.bias_along_m + self.rng.normal(0.0, p.sd_along_frac * dist)
-        side = p.bias_lateral_m + dist * math.tan(math.radians(self.rng.normal(0.0, p.sd_lateral_deg)))
-        up = self.rng.normal(0.0, p.sd_height_m)
+        e = self._err
+        along = e * (p.bias_along_m + self.rng.normal(0.0, p.sd_along_frac * dist))
+        side = e * (p.bias_lateral_m
+                    + dist * math.tan(math.radians(self.rng.normal(0.0, p.sd_lateral_deg))))
+        up = e * self.rng.normal(0.0, p.sd_height_m)
         u = reach[:2] / max(dist, 1e-9)
         u3 = np.array([u[0], u[1], 0.0])
         v3 = np.array([-u[1], u[0], 0.0])
         self.belief = np.asarray(k.grasp_pos, float) + along * u3 + side * v3 + up * np.array([0, 0, 1.0])
-        self._yaw = math.radians(self.rng.normal(0.0, p.sd_yaw_deg))
+        self._yaw = e * math.radians(self.rng.normal(0.0, p.sd_yaw_deg))
         self._grasp_quat = _quat_yaw(np.asarray(k.grasp_quat, float), self._yaw)
         self._a = a
         self._n = n
         self.search_offsets = self._search_pattern()
         self.n_search = 0
         self._bin_shift = np.asarray(k.place_pos, float) - np.asarray(k.grasp_pos, float)
-        self._place_err = self.rng.normal(0.0, p.place_sd_m, 3) * np.array([1, 1, 0.3])
+        self._place_err = e * self.rng.normal(0.0, p.place_sd_m, 3) * np.array([1, 1, 0.3])
         self.place_belief = np.asarray(k.place_pos, float) + self._place_err
 
     def _search_pattern(self) -> list:
@@ -292,6 +300,8 @@ class Policy:
 
     # -- gaze ------------------------------------------------------------------------------
     def _gaze(self, t: float, dt: float) -> bool:
+        if self.vision:
+            return False
         if t < self.glance_until:
             return False
         rate = self.p.look_away_rate_hz * (self.p.look_away_boost if t < self.boost_until else 1.0)
@@ -307,8 +317,11 @@ class Policy:
         self._last_t = t
         p, k = self.p, self.k
         # the motor's sound stops while flexing: a stall, or the over-grasp reflex easing it off
-        stopped = pr.stalled or (self.phase == Phase.CLOSE
-                                 and t - self.t_phase > 0.3 and abs(pr.finger_speed_m_s) < 0.01)
+        # (only once the fingers have moved: a motor just starting is not a stall)
+        # and the sound must stay off for 0.1 s: a brief pause of the fingers is not a stall
+        quiet = pr.stalled or (self.phase == Phase.CLOSE and abs(pr.finger_speed_m_s) < 0.01)
+        self._quiet = self._quiet + dt if quiet else 0.0
+        stopped = (self.phase != Phase.CLOSE or self._travel > 0.005) and self._quiet >= 0.1
         self.cues.update(t, stopped, pr.wrist_force_n)
         done = self._seg_update(t)
         s_f = s_x = 0.0
@@ -421,8 +434,12 @@ class Policy:
                 g[2] = self._target[2]
                 self._move(t, g, p.approach_speed_m_s)
             elif done:
-                self._move(t, self._place_goal - np.array([0.0, 0.0, 0.01]),
-                           p.approach_speed_m_s)
+                goal = self._place_goal - np.array([0.0, 0.0, 0.01])
+                if p.tactile and felt and tp.side == 1 and math.isfinite(tp.x_hat):
+                    # the felt contact location says where the object sits along the fingers
+                    # (hedged: half the felt offset, the estimate is noisy)
+                    goal = goal + 0.5 * (k.x_good - tp.x_hat) * k.finger_length_m * self._a
+                self._move(t, goal, p.approach_speed_m_s)
                 self._enter(Phase.LOWER, t)
         elif ph == Phase.LOWER:
             if self._lost(pr, tp, t):
@@ -559,7 +576,7 @@ class Policy:
         self._load_ref = [slow, fast, t0]
         # the hand got suddenly lighter (the 100 g object weighs 1 N; wrist_force_n is the
         # hand's pull on the arm, −z down) by more than the participant notices
-        return t - t0 > 0.3 and fast - slow > 0.5 * self.cues.p.wrist_force_threshold_n
+        return t - t0 > 0.3 and fast - slow > 1.5 * self.cues.p.wrist_force_threshold_n
 
     def _after_drop(self, t: float) -> None:
         """Re-grasp after a drop: the object fell near where the hand is."""
