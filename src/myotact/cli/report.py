@@ -14,4 +14,7 @@ def report(study_dir: str) -> None:
         out = build_report(study_dir)
     except ReportError as exc:
         raise click.ClickException(str(exc)) from None
+    except OSError as exc:                  # e.g. a read-only study folder
+        raise click.ClickException(f"{exc.filename or study_dir}: {exc.strerror or exc}") \
+            from None
     click.echo(str(out))
