@@ -40,6 +40,28 @@ def test_report_is_self_contained(built_study):
     for external in ("<link", "<script", "@import", "url(", "http://", "https://"):
         assert external not in html, external
     assert "<style>" in html
+    _assert_balanced(html)
+
+
+def _assert_balanced(html: str) -> None:
+    from html.parser import HTMLParser
+    void = {"meta", "img", "br", "hr", "link", "input"}
+
+    class Checker(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.stack = []
+
+        def handle_starttag(self, tag, attrs):
+            if tag not in void:
+                self.stack.append(tag)
+
+        def handle_endtag(self, tag):
+            assert self.stack and self.stack[-1] == tag, f"</{tag}> closes {self.stack[-3:]}"
+            self.stack.pop()
+    checker = Checker()
+    checker.feed(html)
+    assert checker.stack == [], f"unclosed: {checker.stack}"
 
 
 def test_every_figure_is_a_sensible_png_embedded_in_the_html(built_study):
