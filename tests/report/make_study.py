@@ -254,7 +254,8 @@ def write_session(path: Path, participant: str, condition: str, seed: int, trial
 
 
 def make_study(root: Path, *, sessions: dict[str, tuple[str, list[bool]]] | None = None,
-               stats: bool = True, seed: int = 7, slip_datasets: bool = True) -> Path:
+               stats: bool = True, seed: int = 7, slip_datasets: bool = True,
+               model_xml: str | None = SCENE_XML) -> Path:
     """A study folder in ``root``; ``sessions`` maps participant → (condition, successes)."""
     root.mkdir(parents=True, exist_ok=True)
     (root / "sessions").mkdir(exist_ok=True)
@@ -273,7 +274,8 @@ def make_study(root: Path, *, sessions: dict[str, tuple[str, list[bool]]] | None
         if not slip_datasets:   # as myotact.study records: no slip datasets, only pressure
             for tr in trials:
                 del tr["signals"]["fast_slip"], tr["signals"]["slow_slip"]
-        write_session(root / "sessions" / f"{pid}.h5", pid, cond, seed, trials)
+        write_session(root / "sessions" / f"{pid}.h5", pid, cond, seed, trials,
+                      model_xml=model_xml)
         for i, tr in enumerate(trials):
             a = tr["attrs"]
             n_contacts = 4

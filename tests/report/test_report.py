@@ -142,7 +142,7 @@ def test_slips_are_detected_offline_when_not_recorded(tmp_path):
     pytest.importorskip("myotact.control")
     from make_study import make_study
     root = make_study(tmp_path / "s", sessions={"T01": ("tactile", [True])},
-                      slip_datasets=False)
+                      slip_datasets=False, model_xml=None)   # no scene: faster
     text = _plain(_html(build_report(root)))
     assert "slips detected offline in the recorded pressure (myotact.control.detect_slips)" \
         in text
@@ -160,7 +160,7 @@ def test_no_sessions_folder_degrades_with_a_note(study):
 
 def test_study_without_a_tactile_trial_omits_the_traces(tmp_path):
     from make_study import make_study
-    root = make_study(tmp_path / "s", sessions={"S01": ("standard", [True])})
+    root = make_study(tmp_path / "s", sessions={"S01": ("standard", [True])}, model_xml=None)
     text = _plain(_html(build_report(root)))
     assert "no recorded tactile trial" in text
     assert not (root / "figures" / FIGURE_NAMES["traces"]).exists()
@@ -359,7 +359,7 @@ def test_report_of_sessions_written_by_the_study_package(tmp_path):
             "T01": ("tactile", [True, True]), "T02": ("tactile", [True])}
     for pid, (cond, successes) in plan.items():
         w = recording.SessionWriter(root / "sessions" / f"{pid}.h5", pid, cond, 3, cfg,
-                                    model_xml=SCENE_XML)
+                                    model_xml=SCENE_XML if pid == "S01" else None)
         w.write_calibration({"offset_flexor": -0.01, "offset_extensor": -0.01})
         for i, ok in enumerate(successes):
             tr = simulate_trial(rng, cond == "tactile", ok)

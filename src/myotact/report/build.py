@@ -86,7 +86,7 @@ def build_report(study_dir: Path | str) -> Path:
     else:
         why_not = [n for n in notes if n.startswith("Trial traces omitted")]
         fig3.append(H.note(why_not[-1] if why_not else "Trial traces omitted."))
-    model_xml = trace.model_xml if trace is not None else _any_model_xml(folder)
+    model_xml = (trace.model_xml if trace is not None else None) or _any_model_xml(folder)
     fig3.append(_scene_section(model_xml, figdir, notes))
     sections.append(("fig3", "Fig. 3 — A representative trial", fig3))
 
