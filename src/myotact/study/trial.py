@@ -1,0 +1,337 @@
+"""The closed loop of one trial: participant ↔ BenchDevice ↔ Controller, tick by tick.
+
+    result = run_trial(participant, bench, controller, limit_s=60.0, rng=rng)
+
+Per tick (1 ms): the bench device gives the :class:`~myotact.signals.SensorFrame` (its sEMG is
+the participant's synthetic sEMG), ``Controller.step`` returns the command, the command goes to
+the bench (motor) and the physics steps; the study's :class:`TrialScorer` follows the object and
+ends the trial on success (the experimenter's button). Every policy period (default 10 ms) the
+participant perceives — its own arm (``bench.proprioception()``), the tactor command through its
+perception model, the incidental cues — and acts: a wrist target for the arm and the intended
+muscle activity, turned into the next period's sEMG.
+
+The participant never sees ``bench.truth()``: that is read here for scoring and recording only.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from myotact.signals import TICK_S, CommandFrame, SensorFrame
+
+__all__ = ["TrialResult", "run_trial", "task_knowledge", "RECORDED_SIGNALS"]
+
+#: Signals of SYSTEM.md §2 that a trial records (tactor_current and env_* computed after the loop).
+RECORDED_SIGNALS = (
+    "emg_flexor", "emg_extensor", "env_flexor", "env_extensor", "s_flexor", "s_extensor",
+    "u_close", "u_open", "motor", "pressure", "contact_raw", "contact_side", "contact_x",
+    "tactor_amp", "tactor_hz", "tactor_env", "tactor_current", "aperture", "object_pos",
+    "object_quat", "plate_force", "gaze_on_target",
+)
+
+
+@dataclass
+class TrialResult:
+    """One trial: outcome, the time series of every §2 signal, and bookkeeping."""
+
+    score: float
+    success: bool
+    success_time_s: float
+    time_remaining: float
+    duration_s: float
+    steps: int
+    t: np.ndarray
+    signals: dict
+    fast_slips: int = 0
+    slow_slips: int = 0
+    rezeros: int = 0
+    attempts: int = 0
+    condition: str = ""
+    participant: str = ""
+    milestone_times_s: tuple = (math.nan, math.nan, math.nan)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def completed(self) -> bool:
+        return self.success
+
+    def attrs(self) -> dict:
+        """Scalar attributes for the recording (``/trials/NNN``)."""
+        return {"score": float(self.score), "time_remaining": float(self.time_remaining),
+                "completed": bool(self.success), "duration_s": float(self.duration_s),
+                "steps": int(self.steps), "rezeros": int(self.rezeros),
+                "attempts": int(self.attempts), "fast_slips": int(self.fast_slips)}
+
+
+def scoring_geometry(bench, config=None):
+    """The study's :class:`ScoringGeometry` of this bench's scene (the bench's own
+    ``scoring_geometry()`` when it has one, else from ``bench.geometry``: bins on the force
+    plate, inner sizes = outer − walls)."""
+    from myotact.study.scoring import ScoringGeometry
+    if callable(getattr(bench, "scoring_geometry", None)):
+        return ScoringGeometry.from_bench(bench, getattr(config, "study", None))
+    g = bench.geometry
+    w = float(g.bin_wall_m)
+    sb, eb = np.asarray(g.start_bin_size, float), np.asarray(g.end_bin_size, float)
+    geo = ScoringGeometry(
+        table_z_m=float(g.plate_top_z),
+        start_center_m=tuple(map(float, g.start_bin_centre[:2])),
+        start_inner_m=(sb[0] - 2 * w, sb[1] - 2 * w, sb[2] - w),
+        start_floor_z_m=float(g.start_bin_centre[2]) + w,
+        end_center_m=tuple(map(float, g.end_bin_centre[:2])),
+        end_inner_m=(eb[0] - 2 * w, eb[1] - 2 * w, eb[2] - w),
+        end_floor_z_m=float(g.end_bin_centre[2]) + w,
+        object_length_m=float(g.object_length_m), object_radius_m=float(g.object_diameter_m) / 2)
+    return geo.with_tolerances(config) if config is not None else geo
+
+
+def task_knowledge(bench):
+    """What the participant knows of the task before the trial: the bench's nominal layout."""
+    from myotact.participants.policy import TaskKnowledge
+    return TaskKnowledge.from_geometry(bench.geometry)
+
+
+def _get(obj, *names, default=None):
+    for n in names:
+        if isinstance(obj, dict):
+            if n in obj:
+                return obj[n]
+        elif hasattr(obj, n):
+            return getattr(obj, n)
+    return default
+
+
+def _proprio(raw, t: float):
+    """The bench's proprioception → the participant's :class:`Proprioception`."""
+    from myotact.participants.policy import Proprioception
+    pos = np.asarray(_get(raw, "wrist_pos", "wrist_pos_m"), float)
+    force = np.asarray(_get(raw, "wrist_force_n", "wrist_force", "resistance_n",
+                            default=np.zeros(3)), float)
+    speed = float(_get(raw, "finger_speed_m_s", "motor_sound", "finger_speed", default=0.0))
+    stall = bool(_get(raw, "stalled", "stall", default=False))
+    return Proprioception(t, pos, force, speed, stall)
+
+
+def calibrate_participant(participant, config, window_s: float | None = None,
+                          max_attempts: int = 4):
+    """The calibration procedure of paper §II-B-1 on the participant's own synthetic sEMG.
+
+    Returns the :class:`myotact.control.Calibration`; the participant learns it (practice).
+    A :class:`CalibrationError` (crosstalk too strong) makes the experimenter re-place the
+    electrodes and repeat, up to ``max_attempts`` times; then it is raised.
+    """
+    from myotact.control import CalibrationError, calibrate
+    w = window_s if window_s is not None else float(
+        getattr(getattr(config, "study", None), "calibration_window_s", 5.0))
+    for attempt in range(max_attempts):
+        rest, flex, ext = participant.calibration_windows(w)
+        try:
+            cal = calibrate(rest, flex, ext, config)
+        except CalibrationError:
+            if attempt == max_attempts - 1:
+                raise
+            participant.reposition_electrodes()   # as an experimenter would
+            continue
+        participant.learn_calibration(cal)
+        return cal
+
+
+def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
+              rng: np.random.Generator, scorer=None, trial_index: int | None = None,
+              reset: bool = True, record: bool = True, render_current: bool = True,
+              vision: bool = False) -> TrialResult:
+    """Run one trial of the reach-to-pick-and-place task in the closed loop.
+
+    ``participant`` is calibrated (:func:`calibrate_participant`) and ``controller`` carries its
+    calibration. ``rng`` drives the participant's sensory and motor noise of this trial; the
+    same participant state, bench seed and rng give the same trial. The trial ends on success
+    (the :class:`TrialScorer`, the experimenter's button) or at ``limit_s``.
+    ``vision=True`` is the practice with vision (paper §II-D-2): visually guided reach and
+    placement errors, gaze on the hand.
+    """
+    from myotact.control import EnvelopeFilter, TactorSynth
+    from myotact.devices.bench import BenchDevice
+    from myotact.study.scoring import ScoringGeometry, TrialScorer
+
+    if not (limit_s > 0 and math.isfinite(limit_s)):
+        raise ValueError(f"limit_s = {limit_s!r}: expected a positive number of seconds")
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng: expected a numpy.random.Generator, got {type(rng).__name__}")
+    cfg = controller.config
+    if reset:
+        bench.reset()
+    controller.reset()
+    if scorer is None:
+        scorer = TrialScorer(scoring_geometry(bench, cfg))
+    else:
+        scorer.reset()
+    know = task_knowledge(bench)
+    participant.begin_trial(know, rng, trial_index, carrier_hz=cfg.feedback.carrier_hz,
+                            vision=vision)
+    device = BenchDevice(bench, None)
+
+    period = max(1, int(round(participant.params.policy.period_s / TICK_S)))
+    n_max = int(round(limit_s / TICK_S))
+    # per-tick records
+    R = {k: np.zeros(n_max) for k in (
+        "emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close", "u_open", "motor",
+        "pressure", "contact_raw", "contact_x", "tactor_amp", "tactor_hz", "tactor_env",
+        )}
+    side = np.zeros(n_max, np.int8)
+    gaze = np.ones(n_max, bool)
+    fast = np.zeros(n_max, np.int8)
+    slow = np.zeros(n_max, np.int8)
+    emg_f, emg_x = R["emg_flexor"], R["emg_extensor"]
+    amp_a, hz_a, env_a = R["tactor_amp"], R["tactor_hz"], R["tactor_env"]
+    rezeros = 0
+    phases = []
+    gaze_now = True
+    k = 0
+    success = False
+    step = controller.step
+    read, write = device.read, device.write
+    tap = _SensorTap(bench)
+    rows = np.empty((n_max, tap.n))
+    sd = tap.sd
+    io, ip, strip = tap.i_opos, tap.i_pressure, tap.strip
+    score = 0.0
+    r_p, r_c = R["pressure"], R["contact_raw"]
+    r_sf, r_sx, r_uc, r_uo, r_m, r_x = (R["s_flexor"], R["s_extensor"], R["u_close"],
+                                        R["u_open"], R["motor"], R["contact_x"])
+    near = 2.0 / 3.0 - 1e-9
+    while k < n_max:
+        t = k * TICK_S
+        if k % period == 0:
+            k0 = max(0, k - period)
+            if k > 0:
+                a_amp = float(amp_a[k0:k].max())
+                a_hz = float(hz_a[k - 1])
+                e_lo, e_hi = float(env_a[k0:k].min()), float(env_a[k0:k].max())
+            else:
+                a_amp = a_hz = e_lo = e_hi = 0.0
+            pr = _proprio(bench.proprioception(), t)
+            act = participant.act(pr, a_amp, a_hz, e_lo, e_hi, trial_over=False)
+            bench.set_wrist_target(act.wrist_pos, act.wrist_quat)
+            gaze_now = act.gaze_on_target
+            phases.append((t, int(participant.policy.phase)))
+            if act.rezero and k >= 2000:
+                env = EnvelopeFilter(cfg).process(np.column_stack(
+                    (emg_f[k - 2000:k], emg_x[k - 2000:k])))[1000:]
+                controller.rezero(env)
+                rezeros += 1
+            device.push_emg(participant.emg_block(period))
+        frame = read()
+        cmd = step(frame)
+        write(cmd)
+        # recording and scoring (truth: never shown to the participant)
+        rows[k] = sd
+        emg_f[k] = frame.emg_flexor
+        emg_x[k] = frame.emg_extensor
+        r_p[k] = frame.pressure
+        r_c[k] = frame.contact_raw
+        r_sf[k] = cmd.s_flexor
+        r_sx[k] = cmd.s_extensor
+        r_uc[k] = cmd.u_close
+        r_uo[k] = cmd.u_open
+        r_m[k] = cmd.motor
+        side[k] = cmd.contact_side
+        r_x[k] = cmd.contact_x
+        amp_a[k] = cmd.tactor_amp
+        hz_a[k] = cmd.tactor_hz
+        env_a[k] = cmd.tactor_env
+        fast[k] = cmd.fast_slip
+        slow[k] = cmd.slow_slip
+        gaze[k] = gaze_now
+        k += 1
+        # the score can change only while the object is held, or once it is near the end bin
+        hand_open = sd[ip] + sd[strip].sum() < 0.3
+        if score > near or not hand_open:
+            score, success = scorer.update(t, sd[io:io + 3], hand_open, sd[io + 3:io + 7])
+            if success:
+                break
+    participant.end_trial()
+    n = k
+    res = scorer.result
+    tt = np.arange(n) * TICK_S
+    signals = {}
+    if record:
+        signals = {name: a[:n].copy() for name, a in R.items()}
+        signals["contact_side"] = side[:n].copy()
+        signals["gaze_on_target"] = gaze[:n].copy()
+        signals["object_pos"] = rows[:n, io:io + 3].copy()
+        signals["object_quat"] = rows[:n, io + 3:io + 7].copy()
+        signals["aperture"] = np.linalg.norm(rows[:n, tap.i_ftip:tap.i_ftip + 3]
+                                             - rows[:n, tap.i_ttip:tap.i_ttip + 3], axis=1)
+        signals["plate_force"] = rows[:n, tap.i_pfz] - tap.tare_z
+        env = EnvelopeFilter(cfg).process(np.column_stack((emg_f[:n], emg_x[:n])))
+        signals["env_flexor"] = env[:, 0]
+        signals["env_extensor"] = env[:, 1]
+        if render_current and np.any(amp_a[:n] > 0):
+            signals["tactor_current"] = TactorSynth(cfg, render_hz=1000.0).render(
+                amp_a[:n], hz_a[:n], env_a[:n])
+        else:
+            signals["tactor_current"] = np.zeros(n)
+    dur = n * TICK_S
+    tr_s = res.time_remaining(limit_s, getattr(cfg.study, "success_floor_s", 0.1))
+    return TrialResult(
+        score=float(res.score), success=bool(res.success),
+        success_time_s=float(res.success_time_s), time_remaining=float(tr_s),
+        duration_s=dur if res.success else float(limit_s), steps=n, t=tt, signals=signals,
+        fast_slips=int(fast[:n].sum()), slow_slips=int(slow[:n].sum()), rezeros=rezeros,
+        attempts=int(participant.policy.n_attempts), condition=participant.condition,
+        participant=participant.id, milestone_times_s=tuple(res.milestone_times_s),
+        extra={"look_away": float(1.0 - gaze[:n].mean()) if n else math.nan,
+               "phases": _transitions(phases),
+               "exploration_s": _exploration_s(phases, period * TICK_S)})
+
+
+def _exploration_s(phases, period_s: float) -> float:
+    """Time the participant spent reaching, approaching, closing and backing off (searching for
+    a grasp), s."""
+    from myotact.participants.policy import Phase
+    explore = {int(Phase.REACH), int(Phase.APPROACH), int(Phase.CLOSE), int(Phase.BACKOFF)}
+    return float(sum(period_s for _, ph in phases if ph in explore))
+
+
+def _transitions(phases):
+    """(t, phase) at each change of the policy's phase."""
+    out = []
+    for t, ph in phases:
+        if not out or out[-1][1] != ph:
+            out.append((t, ph))
+    return out
+
+
+class _SensorTap:
+    """Fast per-tick access to the bench's motion capture and true sensor forces (recording and
+    scoring only): one copy of MuJoCo's sensordata per tick, decoded after the trial."""
+
+    def __init__(self, bench):
+        import mujoco
+        m = bench.model
+        adr = lambda name: int(m.sensor_adr[m.sensor(name).id])   # noqa: E731
+        self.sd = bench.data.sensordata
+        self.n = int(self.sd.shape[0])
+        self.i_opos = adr("object_pos")
+        if adr("object_quat") != self.i_opos + 3:
+            raise RuntimeError("bench sensors object_pos and object_quat are not adjacent")
+        self.i_pressure = adr("thumb_pressure")
+        self.i_ftip, self.i_ttip = adr("finger_tip_pos"), adr("thumb_tip_pos")
+        self.i_pfz = adr("plate_force") + 2
+        touch = [int(m.sensor_adr[i]) for i in range(m.nsensor)
+                 if m.sensor_type[i] == mujoco.mjtSensor.mjSENS_TOUCH
+                 and int(m.sensor_adr[i]) != self.i_pressure]
+        self.strip = np.array(sorted(touch), dtype=int)
+        # tare of the force plate: the bench's own tared reading at this instant
+        self.tare_z = float(self.sd[self.i_pfz]) - float(bench.truth().plate_force_n)
+
+
+def _hand_open(truth, know) -> bool:
+    """For scoring: the hand is open when nothing presses on its thumb pad or finger strip (the
+    true sensor forces, < 0.3 N) or its aperture is well above the object's diameter."""
+    f = float(_get(truth, "pressure_force_n", default=0.0)) + float(
+        _get(truth, "strip_force_n", default=0.0))
+    ap = _get(truth, "aperture_m", "aperture")
+    return f < 0.3 or (ap is not None and ap > know.object_diameter_m + 0.03)
