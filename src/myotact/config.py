@@ -141,6 +141,25 @@ class LslConfig:
                               "contact-location inlet (1 channel, V)")
     stall_s: float = key(0.020, "s", "watchdog: an input silent this long stops motor and tactor",
                          lo=0.001, hi=10.0)
+    # --- runtime additions (myotact.runtime, myotact.devices.lsl) ---
+    motor: StreamSpec = key(StreamSpec("myotact.motor", "myotact-motor"), "-",
+                            "motor outlet (3 channels: u_close, u_open, motor)")
+    tactor: StreamSpec = key(StreamSpec("myotact.tactor", "myotact-tactor"), "-",
+                             "tactor outlet (3 channels: amp A, hz, env)")
+    markers: StreamSpec = key(StreamSpec("myotact.markers", "myotact-markers"), "-",
+                              "marker outlet (trial start/stop, slip, re-zero, watchdog)")
+    commands: StreamSpec = key(StreamSpec("myotact.commands", "myotact-commands"), "-",
+                               "optional marker inlet of experimenter commands: trial_start, "
+                               "trial_stop, rezero, quit")
+    resolve_timeout_s: float = key(10.0, "s", "how long to look for each input stream at start",
+                                   lo=0.01, hi=600.0)
+    resolve_scope: str = key("machine", "-", "liblsl multicast ResolveScope: machine = this "
+                             "computer only", choices=("machine", "link", "site", "organization",
+                                                       "global"))
+    known_peers: str = key("", "-", "comma-separated hosts queried by unicast (liblsl [lab] "
+                           "KnownPeers); empty = none")
+    liblsl_log_level: int = key(-2, "-", "liblsl log level (0 info, -1 warning, -2 error, "
+                                "-3 fatal only)", lo=-9, hi=9)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -173,6 +192,19 @@ class RuntimeConfig:
     """Keys of the real-time runtime (myotact.runtime)."""
 
     # --- runtime keys ---
+    spin_s: float = key(0.0003, "s", "the loop sleeps until this long before a tick's start, "
+                        "then spins (sleep overshoot margin)", lo=0.0, hi=0.01)
+    late_s: float = key(0.001, "s", "a tick whose command leaves later than this after the end "
+                        "of its period counts as late", lo=0.0, hi=1.0)
+    rezero_s: float = key(1.0, "s", "rest window of a re-zero (offsets only)", lo=0.05, hi=30.0)
+    calibration_window_s: float = key(5.0, "s", "length of each calibration recording (rest, "
+                                      "flexion MVC, extension MVC)", lo=0.1, hi=60.0)
+    calibration_pause_s: float = key(3.0, "s", "countdown before each calibration recording",
+                                     lo=0.0, hi=60.0)
+    auto_trial: bool = key(False, "-", "start trial 0 when `myotact run` starts (as if a "
+                           "trial_start command came)")
+    bench_seed: int = key(0, "-", "seed of the bench and its scripted participant in "
+                          "`myotact serve-bench`", lo=0)
 
 
 # ---------------------------------------------------------------------------------------------
