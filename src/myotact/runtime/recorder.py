@@ -1,0 +1,102 @@
+"""Recording of `myotact run`: one trial at a time, in the HDF5 layout of SYSTEM.md §9.
+
+Per tick of a running trial one row is kept in memory (preallocated, grown by doubling). When the
+trial stops the rows are written with :class:`myotact.study.recording.SessionWriter` (signals of
+§2 under ``/trials/NNN``, timing statistics as ``timing_*`` attributes there) and the per-tick
+runtime extras that are not signals of §2 (LSL timestamp of each motor sample, answer time, wake
+lateness, input age, watchdog fault, slip detections) go to ``/runtime/NNN`` of the same file.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+__all__ = ["TrialBuffer", "RECORDED_SIGNALS", "RUNTIME_EXTRAS", "write_runtime_extras",
+           "read_runtime_extras"]
+
+#: Columns kept per tick that are signals of SYSTEM.md §2.
+RECORDED_SIGNALS = (
+    "emg_flexor", "emg_extensor", "env_flexor", "env_extensor", "pressure", "contact_raw",
+    "s_flexor", "s_extensor", "u_close", "u_open", "motor", "contact_side", "contact_x",
+    "tactor_amp", "tactor_hz", "tactor_env",
+)
+#: Per-tick runtime columns written to /runtime/NNN.
+RUNTIME_EXTRAS = ("lsl_time", "fault", "fast_slip", "slow_slip")
+_COLUMNS = ("t",) + RECORDED_SIGNALS + RUNTIME_EXTRAS
+_INDEX = {c: i for i, c in enumerate(_COLUMNS)}
+
+
+class TrialBuffer:
+    """The rows of one trial. ``append(row)`` with a tuple in the order of ``columns``."""
+
+    columns = _COLUMNS
+
+    def __init__(self, index: int, start_tick: int, start_time: float,
+                 capacity: int = 16384) -> None:
+        self.index = index
+        self.start_tick = start_tick
+        self.start_time = start_time
+        self._rows = np.empty((capacity, len(_COLUMNS)))
+        self.n = 0
+
+    def append(self, row: tuple) -> None:
+        if self.n == self._rows.shape[0]:
+            bigger = np.empty((self._rows.shape[0] * 2, len(_COLUMNS)))
+            bigger[:self.n] = self._rows[:self.n]
+            self._rows = bigger
+        self._rows[self.n] = row
+        self.n += 1
+
+    def column(self, name: str) -> np.ndarray:
+        return self._rows[:self.n, _INDEX[name]].copy()
+
+    def signals(self) -> dict[str, np.ndarray]:
+        out = {}
+        for name in RECORDED_SIGNALS:
+            a = self.column(name)
+            out[name] = a.astype(np.int8) if name == "contact_side" else a
+        return out
+
+    def extras(self) -> dict[str, np.ndarray]:
+        out = {"lsl_time": self.column("lsl_time")}
+        for name in ("fault", "fast_slip", "slow_slip"):
+            out[name] = self.column(name).astype(np.int8)
+        return out
+
+
+def write_runtime_extras(path: str | Path, index: int, arrays: Mapping[str, np.ndarray],
+                         attrs: Mapping[str, Any] | None = None) -> None:
+    """Per-tick runtime extras of trial ``index`` into ``/runtime/NNN`` (outside §9's /trials)."""
+    import h5py
+
+    with h5py.File(path, "a") as f:
+        grp = f.require_group("runtime")
+        name = f"{int(index):03d}"
+        if name in grp:
+            del grp[name]
+        g = grp.create_group(name)
+        for k, a in arrays.items():
+            g.create_dataset(k, data=np.asarray(a))
+        for k, v in (attrs or {}).items():
+            g.attrs[k] = v
+
+
+def write_runtime_attrs(path: str | Path, attrs: Mapping[str, Any]) -> None:
+    """Run-level attributes (whole-run timing summary, streams) on ``/runtime``."""
+    import h5py
+
+    with h5py.File(path, "a") as f:
+        grp = f.require_group("runtime")
+        for k, v in attrs.items():
+            grp.attrs[k] = v if not (isinstance(v, float) and math.isnan(v)) else np.nan
+
+
+def read_runtime_extras(path: str | Path, index: int) -> dict[str, np.ndarray]:
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        g = f["runtime"][f"{int(index):03d}"]
+        return {k: d[()] for k, d in g.items()}
