@@ -318,7 +318,11 @@ class Runtime:
             good = emg[np.isfinite(emg).all(axis=1)] if self._nan["emg"] else emg
             if good.shape[0]:
                 if self.env_filter is not None:
-                    env = self.env_filter.process(good)
+                    if good.shape[0] <= 4:        # the per-sample path is cheaper for a few
+                        step = self.env_filter.step
+                        env = np.array([step(float(a), float(b)) for a, b in good])
+                    else:
+                        env = self.env_filter.process(good)
                 else:
                     env = good
                 self._env = env[-1]

@@ -1,0 +1,72 @@
+"""``myotact run``: the real-time runtime over LSL (SYSTEM.md §8)."""
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import click
+
+from myotact.config import CONDITION_PRESETS, Config, ConfigError
+
+
+def setup_logging(level: str) -> logging.Logger:
+    logging.basicConfig(level=getattr(logging, level.upper()), force=True,
+                        format="%(asctime)s %(levelname)-7s %(name)s: %(message)s")
+    return logging.getLogger("myotact.runtime")
+
+
+def load_config(path: str | None) -> Config:
+    try:
+        return Config.load(path) if path else Config.default()
+    except ConfigError as exc:
+        raise click.ClickException(str(exc)) from None
+
+
+@click.command(name="run")
+@click.option("--config", "config_path", type=click.Path(dir_okay=False),
+              help="TOML config (streams in [lsl], calibration, reflexes...).")
+@click.option("--condition", type=click.Choice(sorted(CONDITION_PRESETS)), default="standard",
+              show_default=True, help="standard: no feedback, no reflexes; tactile: both on.")
+@click.option("--duration", type=click.FloatRange(min=0.0, min_open=True),
+              help="Run for S seconds (default: until Ctrl-C, q, or a quit command).")
+@click.option("--record", type=click.Path(dir_okay=False),
+              help="Record the session (HDF5, SYSTEM.md §9); an existing file is appended to.")
+@click.option("--participant", default="hardware", show_default=True,
+              help="Participant id stored in the recording.")
+@click.option("--log-level", type=click.Choice(["debug", "info", "warning", "error"]),
+              default="info", show_default=True)
+def run(config_path, condition, duration, record, participant, log_level):
+    """The real-time runtime over LSL: inputs sEMG, pressure, contact; outputs motor, tactor,
+    markers; a watchdog; trials and re-zero from the keyboard (s x z q) or the command stream."""
+    log = setup_logging(log_level)
+    cfg = load_config(config_path)
+    from myotact.devices.lsl import LslDevice, LslError, configure_liblsl
+
+    configure_liblsl(cfg.lsl)                 # before pylsl is imported
+    from myotact.runtime.keyboard import Keyboard
+    from myotact.runtime.loop import Runtime
+
+    writer = None
+    if record:
+        from myotact.study.recording import SessionFileError, SessionWriter
+        try:
+            writer = SessionWriter(record, participant, condition, 0, cfg,
+                                   resume=Path(record).exists())
+        except SessionFileError as exc:
+            raise click.ClickException(str(exc)) from None
+    try:
+        dev = LslDevice(cfg, logger=log)
+    except LslError as exc:
+        raise click.ClickException(str(exc)) from None
+    try:
+        with Keyboard() as kb:
+            if kb.active:
+                log.info("keys: s = trial start, x = trial stop, z = re-zero, q = quit")
+            rt = Runtime(cfg, condition, dev, writer=writer, commands=kb.queue, logger=log)
+            result = rt.run(duration)
+    finally:
+        dev.close()
+        if writer is not None:
+            writer.close()
+    log.info("done: %d trial(s) %s, %d watchdog fault(s)", len(result.trials),
+             "recorded" if writer is not None else "run", result.watchdog_faults)

@@ -1,0 +1,188 @@
+"""A loopback LSL source: plays recorded or scripted inputs at 1 kHz and records the answers.
+
+The far side of ``myotact run`` without hardware and without the bench: a separate process that
+publishes the three input streams (sEMG, pressure, contact) from arrays, one sample per stream
+per 1 ms, stamped with ``local_clock()`` at the push, and receives the motor, tactor and marker
+streams in a thread that blocks in liblsl, stamping each arrival. Input-to-command latency is then
+``arrival − motor timestamp`` (the motor sample carries the timestamp of the newest input it
+answers), measured entirely outside the runtime. Used by the tests and
+``benchmarks/bench_realtime.py``:
+
+    python -m myotact.runtime.loopback --config CFG.toml --signals IN.npz --out OUT.npz
+        [--stall pressure:1.0:0.1] [--nan emg:1.5] [--foreign emg] [--commands CMD_AT_S ...]
+
+``IN.npz`` holds ``emg`` (n, 2), ``pressure`` (n,), ``contact`` (n,) (missing: zeros, 2 s);
+``OUT.npz`` holds what was pushed (``in_ts`` and the values) and what came back (``motor``,
+``motor_ts``, ``motor_arrival``, ``tactor``, ``tactor_ts``, ``markers``, ``marker_ts``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from myotact.config import Config, StreamSpec
+from myotact.devices.lsl import (INPUT_STREAMS, OUTPUT_STREAMS, COMMANDS_STREAM, import_pylsl,
+                                 make_outlet, resolve_stream)
+
+__all__ = ["main"]
+
+
+class _Receiver(threading.Thread):
+    """Blocks on one inlet; keeps (values, timestamp, arrival) of every sample."""
+
+    def __init__(self, pylsl, info, string: bool) -> None:
+        super().__init__(daemon=True)
+        self.inlet = pylsl.StreamInlet(info, max_buflen=360, max_chunklen=1, recover=True)
+        self.inlet.open_stream(timeout=5.0)
+        self.pylsl = pylsl
+        self.string = string
+        self.values: list = []
+        self.ts: list[float] = []
+        self.arrival: list[float] = []
+        self.stop = threading.Event()
+
+    def run(self) -> None:
+        clock = self.pylsl.local_clock
+        while not self.stop.is_set():
+            if self.string:
+                s, t = self.inlet.pull_sample(timeout=0.05)
+                if s is None:
+                    continue
+                self.values.append(s[0])
+                self.ts.append(t)
+                self.arrival.append(clock())
+                continue
+            data, ts = self.inlet.pull_chunk(timeout=0.05, max_samples=64, min_samples=1,
+                                             as_numpy=True)
+            now = clock()
+            if len(ts):
+                self.values.extend(np.asarray(data).tolist())
+                self.ts.extend(np.asarray(ts).tolist())
+                self.arrival.extend([now] * len(ts))
+
+
+def _parse_window(text: str) -> tuple[str, float, float]:
+    parts = text.split(":")
+    if len(parts) not in (2, 3) or parts[0] not in INPUT_STREAMS:
+        raise SystemExit(f"--stall/--nan {text!r}: expected STREAM:AT_S[:FOR_S], STREAM one of "
+                         f"{', '.join(INPUT_STREAMS)}")
+    return parts[0], float(parts[1]), float(parts[2]) if len(parts) == 3 else 0.001
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m myotact.runtime.loopback", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--config", required=True, help="TOML config naming the streams ([lsl])")
+    ap.add_argument("--signals", help="npz with emg (n,2), pressure (n,), contact (n,)")
+    ap.add_argument("--duration", type=float, help="seconds to play (default: the signals)")
+    ap.add_argument("--out", required=True, help="npz written at the end")
+    ap.add_argument("--stall", action="append", default=[],
+                    help="STREAM:AT_S:FOR_S — push nothing on STREAM for FOR_S from AT_S")
+    ap.add_argument("--nan", action="append", default=[],
+                    help="STREAM:AT_S[:FOR_S] — push NaN on STREAM from AT_S (default 1 ms)")
+    ap.add_argument("--foreign", action="append", default=[],
+                    help="STREAM — also publish a stream of that name with a foreign source_id "
+                         "and wild values")
+    ap.add_argument("--command", action="append", default=[],
+                    help="AT_S:TEXT — push TEXT on the commands marker stream at AT_S")
+    ap.add_argument("--lead-s", type=float, default=0.0,
+                    help="publish zeros this long before the signals start (let the runtime "
+                         "connect)")
+    ap.add_argument("--wait-motor-s", type=float, default=20.0,
+                    help="wait this long for the runtime's motor stream before playing")
+    args = ap.parse_args(argv)
+
+    cfg = Config.load(args.config)
+    pylsl = import_pylsl(cfg.lsl)
+    if args.signals:
+        z = np.load(args.signals)
+        emg = np.asarray(z["emg"], float)
+        n = emg.shape[0]
+        pressure = np.asarray(z["pressure"], float) if "pressure" in z else np.zeros(n)
+        contact = np.asarray(z["contact"], float) if "contact" in z else np.zeros(n)
+    else:
+        n = int(round((args.duration or 2.0) * 1000))
+        emg = np.zeros((n, 2))
+        pressure = np.zeros(n)
+        contact = np.zeros(n)
+    if args.duration:
+        n = min(n, int(round(args.duration * 1000)))
+    lead = int(round(args.lead_s * 1000))
+    data = {"emg": np.vstack([np.zeros((lead, 2)), emg[:n]]),
+            "pressure": np.concatenate([np.zeros(lead), pressure[:n]])[:, None],
+            "contact": np.concatenate([np.zeros(lead), contact[:n]])[:, None]}
+    total = lead + n
+    silent = {k: np.zeros(total, bool) for k in INPUT_STREAMS}
+    for w in args.stall:
+        key, at, dur = _parse_window(w)
+        i0 = lead + int(round(at * 1000))
+        silent[key][i0:i0 + max(1, int(round(dur * 1000)))] = True
+    for w in args.nan:
+        key, at, dur = _parse_window(w)
+        i0 = lead + int(round(at * 1000))
+        data[key][i0:i0 + max(1, int(round(dur * 1000)))] = np.nan
+    commands = []
+    for c in args.command:
+        at, _, text = c.partition(":")
+        commands.append((lead + int(round(float(at) * 1000)), text))
+
+    outlets = {k: make_outlet(pylsl, getattr(cfg.lsl, k), kind) for k, kind in
+               INPUT_STREAMS.items()}
+    foreign = {k: make_outlet(pylsl, StreamSpec(getattr(cfg.lsl, k).name,
+                                                getattr(cfg.lsl, k).source_id + "-foreign"),
+                              INPUT_STREAMS[k]) for k in args.foreign}
+    cmd_out = make_outlet(pylsl, cfg.lsl.commands, COMMANDS_STREAM) if commands else None
+
+    # receivers for the runtime's outputs
+    receivers = {}
+    for key, kind in OUTPUT_STREAMS.items():
+        info = resolve_stream(pylsl, getattr(cfg.lsl, key), kind, args.wait_motor_s)
+        receivers[key] = _Receiver(pylsl, info, kind.string)
+        receivers[key].start()
+    if cmd_out is not None:
+        cmd_out.wait_for_consumers(5.0)
+
+    in_ts = np.full(total, np.nan)
+    clock = pylsl.local_clock
+    t0 = clock() + 0.01
+    ci = 0
+    for i in range(total):
+        deadline = t0 + i * 0.001
+        rem = deadline - clock()
+        if rem > 0:
+            time.sleep(rem)
+        ts = clock()
+        for key, out in outlets.items():
+            if not silent[key][i]:
+                out.push_sample(data[key][i].tolist(), ts)
+        for key, out in foreign.items():
+            out.push_sample([1e3] * len(INPUT_STREAMS[key].channels), ts)
+        in_ts[i] = ts
+        while ci < len(commands) and commands[ci][0] <= i:
+            cmd_out.push_sample([commands[ci][1]], ts)
+            ci += 1
+    time.sleep(0.1)                       # the answers to the last samples
+    for r in receivers.values():
+        r.stop.set()
+    for r in receivers.values():
+        r.join(2.0)
+    m, t_, mk = receivers["motor"], receivers["tactor"], receivers["markers"]
+    np.savez(args.out, in_ts=in_ts, emg=data["emg"], pressure=data["pressure"][:, 0],
+             contact=data["contact"][:, 0],
+             silent=np.stack([silent[k] for k in INPUT_STREAMS], axis=1), lead=lead,
+             motor=np.asarray(m.values, float).reshape(-1, 3), motor_ts=np.asarray(m.ts),
+             motor_arrival=np.asarray(m.arrival),
+             tactor=np.asarray(t_.values, float).reshape(-1, 3), tactor_ts=np.asarray(t_.ts),
+             markers=np.asarray(mk.values, dtype=str), marker_ts=np.asarray(mk.ts))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
