@@ -252,15 +252,20 @@ class RuntimeConfig:
     """Keys of the real-time runtime (myotact.runtime)."""
 
     # --- runtime keys ---
-    spin_s: float = key(0.0003, "s", "the loop sleeps until this long before a tick's start, "
+    spin_s: float = key(0.0002, "s", "the loop sleeps until this long before a tick opens, "
                         "then spins (sleep overshoot margin)", lo=0.0, hi=0.01)
     late_s: float = key(0.001, "s", "a tick whose command leaves later than this after the end "
                         "of its period counts as late", lo=0.0, hi=1.0)
+    early_s: float = key(0.0005, "s", "a tick opens this long before its grid time D_k and answers "
+                         "as soon as its inputs are there (window [D_k − early_s, D_k + 1 ms))",
+                         lo=0.0, hi=0.00095)
     rezero_s: float = key(1.0, "s", "rest window of a re-zero (offsets only)", lo=0.05, hi=30.0)
     calibration_window_s: float = key(5.0, "s", "length of each calibration recording (rest, "
                                       "flexion MVC, extension MVC)", lo=0.1, hi=60.0)
     calibration_pause_s: float = key(3.0, "s", "countdown before each calibration recording",
                                      lo=0.0, hi=60.0)
+    realtime_priority: bool = key(False, "-", "ask the OS for SCHED_FIFO priority for the loop "
+                                  "(needs the right; a warning if refused)")
     auto_trial: bool = key(False, "-", "start trial 0 when `myotact run` starts (as if a "
                            "trial_start command came)")
     bench_seed: int = key(0, "-", "seed of the bench and its scripted participant in "

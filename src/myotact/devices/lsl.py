@@ -164,30 +164,27 @@ def resolve_stream(pylsl: Any, spec: StreamSpec, kind: StreamKind, timeout_s: fl
     (:class:`StreamMismatch`): it is the configured device, misconfigured. With ``required``
     false, ``None`` is returned on timeout instead of raising :class:`StreamNotFound`.
     """
-    resolver = pylsl.ContinuousResolver(prop="name", value=spec.name, forget_after=5.0)
     deadline = time.monotonic() + timeout_s
     foreign: dict[str, str] = {}
-    try:
-        while True:
-            for info in resolver.results():
-                uid = info.uid()
-                if info.source_id() != spec.source_id:
-                    if uid not in foreign:
-                        foreign[uid] = f"{info.source_id()!r} on {info.hostname()}"
-                        logger.warning("ignoring LSL stream %r (type %r) on host %s: source_id %r "
-                                       "is not the configured %r", spec.name, info.type(),
-                                       info.hostname(), info.source_id(), spec.source_id)
-                    continue
-                _check_kind(info, spec, kind)
-                logger.info("LSL stream %r (source_id %r, type %r, %d channels) found on %s",
-                            spec.name, spec.source_id, info.type(), info.channel_count(),
-                            info.hostname())
-                return info
-            if time.monotonic() >= deadline:
-                break
-            time.sleep(0.02)
-    finally:
-        del resolver
+    while True:
+        wave = min(0.5, max(0.01, deadline - time.monotonic()))
+        for info in pylsl.resolve_byprop("name", spec.name, 1, wave):
+            uid = info.uid()
+            if info.source_id() != spec.source_id:
+                if uid not in foreign:
+                    foreign[uid] = f"{info.source_id()!r} on {info.hostname()}"
+                    logger.warning("ignoring LSL stream %r (type %r) on host %s: source_id %r "
+                                   "is not the configured %r", spec.name, info.type(),
+                                   info.hostname(), info.source_id(), spec.source_id)
+                continue
+            _check_kind(info, spec, kind)
+            logger.info("LSL stream %r (source_id %r, type %r, %d channels) found on %s",
+                        spec.name, spec.source_id, info.type(), info.channel_count(),
+                        info.hostname())
+            return info
+        if time.monotonic() >= deadline:
+            break
+        time.sleep(0.02)
     if not required:
         return None
     seen = (" (ignored, wrong source_id: " + "; ".join(foreign.values()) + ")") if foreign else ""

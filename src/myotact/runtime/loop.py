@@ -3,11 +3,11 @@
 One tick (period ``dt`` = 1 ms) on a grid of the monotonic clock, ``D_k = t0 + k·dt``, that never
 drifts (deadlines are computed from ``k``, not accumulated):
 
-1. sleep until ``spin_s`` before ``D_k``, then spin to ``D_k``;
+1. the tick opens at ``D_k − early_s`` (sleep until ``spin_s`` before, then spin);
 2. pull every sample that has arrived on the three inputs; if a stream has none yet, wait for it
-   inside liblsl (no spinning) until the period closes — so the tick answers **as soon as its
-   inputs have arrived**, not at a fixed phase; ``t0`` is placed so that a 1 kHz source arriving at
-   a steady phase lands in the middle of the period;
+   inside liblsl (blocking, no spinning) until the period closes at ``D_k + dt`` — so the tick
+   answers **as soon as its inputs have arrived**, not at a fixed phase; ``t0`` is placed so that
+   a 1 kHz source arriving at a steady phase lands in the middle of the window;
 3. all raw sEMG samples go through the envelope filter (so a tick that got two samples, or none,
    does not distort the envelope); pressure and contact take their newest sample;
 4. the watchdog: any input silent longer than ``stall_s``, or NaN, → motor and tactor zero in this
@@ -21,8 +21,10 @@ late: a stale command is never sent.
 """
 from __future__ import annotations
 
+import gc
 import logging
 import math
+import os
 import queue
 import time
 from dataclasses import dataclass
@@ -90,6 +92,7 @@ class Runtime:
         self.dt = TICK_S
         rt = config.runtime
         self.spin_s = rt.spin_s
+        self.early_s = rt.early_s
         self.margin_s = 0.00005
         # The envelope runs here on every raw sample; the controller then gets envelopes.
         self.envelope_on = config.emg.envelope
@@ -225,22 +228,36 @@ class Runtime:
 
     # -- the loop -------------------------------------------------------------------------------
     def _align(self) -> float:
-        """t0 of the grid: a period starts 0.3·dt before the next sEMG sample arrives."""
-        self.dev.pull()                               # discard what queued up before the start
-        block_t0 = self.clock()
+        """t0 of the grid: D_0 = 0.25·dt before the next sEMG sample arrives (mid-window)."""
         from myotact.devices.lsl import InputBlock
-        got = self.dev.wait(self.keys[0], 1.0, InputBlock())
+
+        self.dev.pull()                               # discard what queued up before the start
+        wait_s = self.config.lsl.resolve_timeout_s
+        got = self.dev.wait(self.keys[0], wait_s, InputBlock())
         now = self.clock()
-        if got:
-            return now - 0.3 * self.dt
-        self.log.warning("no sample on %r within 1 s of the start", self.names[self.keys[0]])
-        return block_t0
+        if not got:
+            self.log.warning("no sample on %r within %g s of the start", self.names[self.keys[0]],
+                             wait_s)
+        return now - 0.25 * self.dt
+
+    def _prepare_process(self) -> None:
+        """No cyclic-GC pauses over the objects of the setup; optional real-time priority."""
+        gc.collect()
+        gc.freeze()
+        if self.config.runtime.realtime_priority:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
+                self.log.info("real-time priority SCHED_FIFO 50")
+            except (AttributeError, PermissionError, OSError) as exc:
+                self.log.warning("real-time priority refused (%s); running at normal priority",
+                                 exc)
 
     def run(self, duration_s: float | None = None) -> RunResult:
         """Run until ``duration_s`` (None: until a quit command or Ctrl-C)."""
         clock = self.clock
         dt = self.dt
         stopped_by = "duration"
+        self._prepare_process()
         self.dev.push_zero()
         t0 = self._align()
         self.t0 = t0
@@ -253,8 +270,9 @@ class Runtime:
                 deadline = t0 + k * dt
                 if deadline >= end:
                     break
-                if clock() < deadline:
-                    sleep_until(clock, deadline, self.spin_s)
+                opens = deadline - self.early_s
+                if clock() < opens:
+                    sleep_until(clock, opens, self.spin_s)
                 behind = int((clock() - deadline) / dt)
                 if behind >= 1:                       # the period is gone: skip, never send late
                     if self._paused:
@@ -263,8 +281,9 @@ class Runtime:
                         self.timing.add_missed(behind)
                     k += behind
                     deadline = t0 + k * dt
+                    opens = deadline - self.early_s
                 self._paused = False
-                self._tick(k, deadline)
+                self._tick(k, deadline, opens)
                 self._after_tick(k)
                 if self._quit:
                     stopped_by = "quit"
@@ -292,7 +311,7 @@ class Runtime:
         return RunResult(summary, tuple(self._written), self.watchdog.faults, self.paused_ticks,
                          stopped_by)
 
-    def _tick(self, k: int, deadline: float) -> None:
+    def _tick(self, k: int, deadline: float, opens: float) -> None:
         dev = self.dev
         clock = self.clock
         start = clock()
@@ -355,7 +374,7 @@ class Runtime:
         else:
             dev.push_command(cmd, newest_ts)
         answer = clock()
-        self.timing.add(deadline, start, answer, newest_ts, fault)
+        self.timing.add(deadline, opens, start, answer, newest_ts, fault)
         # after the answer: markers, log, recording
         for ev in events:
             dev.push_marker(ev.marker)

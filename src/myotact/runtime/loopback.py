@@ -11,8 +11,10 @@ answers), measured entirely outside the runtime. Used by the tests and
     python -m myotact.runtime.loopback --config CFG.toml --signals IN.npz --out OUT.npz
         [--stall pressure:1.0:0.1] [--nan emg:1.5] [--foreign emg] [--commands CMD_AT_S ...]
 
-``IN.npz`` holds ``emg`` (n, 2), ``pressure`` (n,), ``contact`` (n,) (missing: zeros, 2 s);
-``OUT.npz`` holds what was pushed (``in_ts`` and the values) and what came back (``motor``,
+``IN.npz`` holds ``emg`` (n, 2), ``pressure`` (n,), ``contact`` (n,) (missing: zeros, 2 s). Before
+them, zeros are published until the runtime answers (plus ``--lead-s``), so the script starts
+when the runtime is running; times of ``--stall``/``--nan``/``--command`` count from the script's
+start. ``OUT.npz`` holds what was pushed (``in_ts`` and the values) and what came back (``motor``,
 ``motor_ts``, ``motor_arrival``, ``tactor``, ``tactor_ts``, ``markers``, ``marker_ts``).
 """
 from __future__ import annotations
@@ -92,11 +94,11 @@ def main(argv: list[str] | None = None) -> int:
                          "and wild values")
     ap.add_argument("--command", action="append", default=[],
                     help="AT_S:TEXT — push TEXT on the commands marker stream at AT_S")
-    ap.add_argument("--lead-s", type=float, default=0.0,
-                    help="publish zeros this long before the signals start (let the runtime "
-                         "connect)")
+    ap.add_argument("--lead-s", type=float, default=0.1,
+                    help="after the runtime first answers, keep publishing zeros this long "
+                         "before the signals start")
     ap.add_argument("--wait-motor-s", type=float, default=20.0,
-                    help="wait this long for the runtime's motor stream before playing")
+                    help="wait this long for the runtime's streams and its first answers")
     args = ap.parse_args(argv)
 
     cfg = Config.load(args.config)
@@ -114,24 +116,22 @@ def main(argv: list[str] | None = None) -> int:
         contact = np.zeros(n)
     if args.duration:
         n = min(n, int(round(args.duration * 1000)))
-    lead = int(round(args.lead_s * 1000))
-    data = {"emg": np.vstack([np.zeros((lead, 2)), emg[:n]]),
-            "pressure": np.concatenate([np.zeros(lead), pressure[:n]])[:, None],
-            "contact": np.concatenate([np.zeros(lead), contact[:n]])[:, None]}
-    total = lead + n
+    data = {"emg": emg[:n], "pressure": pressure[:n, None], "contact": contact[:n, None]}
+    total = n
     silent = {k: np.zeros(total, bool) for k in INPUT_STREAMS}
     for w in args.stall:
         key, at, dur = _parse_window(w)
-        i0 = lead + int(round(at * 1000))
+        i0 = int(round(at * 1000))
         silent[key][i0:i0 + max(1, int(round(dur * 1000)))] = True
     for w in args.nan:
         key, at, dur = _parse_window(w)
-        i0 = lead + int(round(at * 1000))
+        i0 = int(round(at * 1000))
         data[key][i0:i0 + max(1, int(round(dur * 1000)))] = np.nan
     commands = []
     for c in args.command:
         at, _, text = c.partition(":")
-        commands.append((lead + int(round(float(at) * 1000)), text))
+        commands.append((int(round(float(at) * 1000)), text))
+    commands.sort()
 
     outlets = {k: make_outlet(pylsl, getattr(cfg.lsl, k), kind) for k, kind in
                INPUT_STREAMS.items()}
@@ -149,12 +149,34 @@ def main(argv: list[str] | None = None) -> int:
     if cmd_out is not None:
         cmd_out.wait_for_consumers(5.0)
 
-    in_ts = np.full(total, np.nan)
     clock = pylsl.local_clock
-    t0 = clock() + 0.01
+    zeros = {k: [0.0] * len(kind.channels) for k, kind in INPUT_STREAMS.items()}
+    # lead-in: zeros at 1 kHz until the runtime answers (it aligns its grid on these)
+    lead = 0
+    t0 = clock() + 0.001
+    give_up = t0 + args.wait_motor_s
+    answered_at = None
+    while True:
+        deadline = t0 + lead * 0.001
+        rem = deadline - clock()
+        if rem > 0:
+            time.sleep(rem)
+        ts = clock()
+        for key, out in outlets.items():
+            out.push_sample(zeros[key], ts)
+        lead += 1
+        if answered_at is None and len(receivers["motor"].ts) >= 20:
+            answered_at = lead
+        if answered_at is not None and lead >= answered_at + int(args.lead_s * 1000):
+            break
+        if ts > give_up:
+            print(f"loopback: the runtime did not answer within {args.wait_motor_s} s",
+                  file=sys.stderr)
+            break
+    in_ts = np.full(total, np.nan)
     ci = 0
     for i in range(total):
-        deadline = t0 + i * 0.001
+        deadline = t0 + (lead + i) * 0.001
         rem = deadline - clock()
         if rem > 0:
             time.sleep(rem)
@@ -175,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
         r.join(2.0)
     m, t_, mk = receivers["motor"], receivers["tactor"], receivers["markers"]
     np.savez(args.out, in_ts=in_ts, emg=data["emg"], pressure=data["pressure"][:, 0],
-             contact=data["contact"][:, 0],
+             contact=data["contact"][:, 0], answered_at=-1 if answered_at is None else answered_at,
              silent=np.stack([silent[k] for k in INPUT_STREAMS], axis=1), lead=lead,
              motor=np.asarray(m.values, float).reshape(-1, 3), motor_ts=np.asarray(m.ts),
              motor_arrival=np.asarray(m.arrival),

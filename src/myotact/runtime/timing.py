@@ -3,9 +3,10 @@
 Definitions (docs/runtime.md):
 
 - tick k is scheduled on the grid ``D_k = t0 + k·dt`` of the monotonic clock (never drifting);
-- its **wake lateness** is ``start_k − D_k`` (how late the loop woke);
+- it opens at ``D_k − early_s``; its **wake lateness** is ``start_k − (D_k − early_s)``;
 - its **answer lateness** is ``answer_k − (D_k + dt)``: how long after the end of its period the
-  command left (the loop answers inside ``[D_k, D_k + dt)`` as soon as the inputs arrived);
+  command left (the loop answers inside ``[D_k − early_s, D_k + dt)`` as soon as the inputs
+  arrived);
 - a tick is **late** when either exceeds ``late_s`` (1 ms); a tick the loop had to skip (it fell
   more than a whole period behind) is **missed** and counts as late;
 - **input age** is ``answer_k − timestamp of the newest input sample`` it answers (same clock on
@@ -65,12 +66,12 @@ class TimingStats:
         self.n = 0
         self.missed = 0
 
-    def add(self, deadline: float, start: float, answer: float, newest_ts: float,
+    def add(self, deadline: float, opens: float, start: float, answer: float, newest_ts: float,
             fault: bool) -> None:
         i = self.n
         if i == self._wake.size:
             self._grow()
-        self._wake[i] = start - deadline
+        self._wake[i] = start - opens
         self._answer[i] = answer - deadline
         self._age[i] = answer - newest_ts
         self._abs[i] = answer
