@@ -408,9 +408,6 @@ class RuntimeConfig:
     early_s: float = key(0.0005, "s", "a tick opens this long before its grid time D_k and answers "
                          "as soon as its inputs are there (window [D_k − early_s, D_k + 1 ms))",
                          lo=0.0, hi=0.00095)
-    rezero_s: float = key(1.0, "s", "rest window of a re-zero (offsets only)", lo=0.05, hi=30.0)
-    calibration_window_s: float = key(5.0, "s", "length of each calibration recording (rest, "
-                                      "flexion MVC, extension MVC)", lo=0.1, hi=60.0)
     calibration_pause_s: float = key(3.0, "s", "countdown before each calibration recording",
                                      lo=0.0, hi=60.0)
     realtime_priority: bool = key(False, "-", "ask the OS for SCHED_FIFO priority for the loop "

@@ -40,7 +40,7 @@ from myotact.signals import CommandFrame, SensorFrame
 __all__ = [
     "INPUT_STREAMS", "OUTPUT_STREAMS", "LslError", "StreamNotFound", "StreamMismatch",
     "StreamKind", "InputBlock", "LslDevice", "configure_liblsl", "liblsl_config_text",
-    "import_pylsl", "make_outlet", "resolve_stream",
+    "import_pylsl", "make_outlet", "resolve_stream", "resolve_streams", "StreamWatcher",
 ]
 
 log = logging.getLogger("myotact.lsl")
@@ -155,6 +155,83 @@ def import_pylsl(lsl: LslConfig) -> Any:
 # resolving and creating streams
 # ---------------------------------------------------------------------------------------------
 
+def _pred(spec: StreamSpec) -> str:
+    return "name='" + spec.name.replace("'", "") + "'"
+
+
+class StreamWatcher:
+    """Looks for streams by name in the background (a liblsl continuous resolver).
+
+    ``poll()`` never blocks: it returns the StreamInfo of each wanted stream found so far with
+    the configured source id (and type / channel count, else :class:`StreamMismatch`); streams of
+    a wanted name with another source id are ignored with one log line each.
+    """
+
+    def __init__(self, pylsl: Any, wanted: dict[str, tuple[StreamSpec, StreamKind]], *,
+                 logger: logging.Logger = log) -> None:
+        self.wanted = dict(wanted)
+        self.log = logger
+        pred = " or ".join(_pred(spec) for spec, _ in self.wanted.values())
+        self._resolver = pylsl.ContinuousResolver(pred=pred, forget_after=5.0)
+        self.found: dict[str, Any] = {}
+        self.foreign: dict[str, str] = {}
+
+    def poll(self) -> dict[str, Any]:
+        for info in self._resolver.results():
+            for key, (spec, kind) in self.wanted.items():
+                if key in self.found or info.name() != spec.name:
+                    continue
+                if info.source_id() != spec.source_id:
+                    uid = info.uid()
+                    if uid not in self.foreign:
+                        self.foreign[uid] = f"{info.source_id()!r} on {info.hostname()}"
+                        self.log.warning("ignoring LSL stream %r (type %r) on host %s: source_id "
+                                         "%r is not the configured %r", spec.name, info.type(),
+                                         info.hostname(), info.source_id(), spec.source_id)
+                    continue
+                _check_kind(info, spec, kind)
+                self.log.info("LSL stream %r (source_id %r, type %r, %d channels) found on %s",
+                              spec.name, spec.source_id, info.type(), info.channel_count(),
+                              info.hostname())
+                self.found[key] = info
+        return self.found
+
+    def wait(self, timeout_s: float) -> dict[str, Any]:
+        """Poll until every wanted stream is found or ``timeout_s`` passed."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            found = self.poll()
+            if len(found) == len(self.wanted) or time.monotonic() >= deadline:
+                return found
+            time.sleep(0.01)
+
+    def close(self) -> None:
+        self._resolver = None
+
+
+def resolve_streams(pylsl: Any, wanted: dict[str, tuple[StreamSpec, StreamKind]],
+                    timeout_s: float, *, logger: logging.Logger = log) -> dict[str, Any]:
+    """Find every wanted stream (by name, with its source id) within ``timeout_s``, at once.
+
+    Raises :class:`StreamNotFound` naming the first stream that did not answer (and any
+    same-named streams that were ignored for their source id).
+    """
+    watcher = StreamWatcher(pylsl, wanted, logger=logger)
+    try:
+        found = watcher.wait(timeout_s)
+    finally:
+        watcher.close()
+    for key, (spec, kind) in wanted.items():
+        if key not in found:
+            seen = [v for v in watcher.foreign.values()]
+            extra = (" (ignored, wrong source_id: " + "; ".join(seen) + ")") if seen else ""
+            raise StreamNotFound(f"no LSL stream named {spec.name!r} with source_id "
+                                 f"{spec.source_id!r} (type {kind.type!r}) found within "
+                                 f"{timeout_s:g} s{extra}; check [lsl] {kind.key} and "
+                                 "resolve_scope in the config")
+    return found
+
+
 def resolve_stream(pylsl: Any, spec: StreamSpec, kind: StreamKind, timeout_s: float, *,
                    logger: logging.Logger = log, required: bool = True) -> Any | None:
     """Find the stream named ``spec.name`` with ``spec.source_id``; return its StreamInfo.
@@ -164,33 +241,13 @@ def resolve_stream(pylsl: Any, spec: StreamSpec, kind: StreamKind, timeout_s: fl
     (:class:`StreamMismatch`): it is the configured device, misconfigured. With ``required``
     false, ``None`` is returned on timeout instead of raising :class:`StreamNotFound`.
     """
-    deadline = time.monotonic() + timeout_s
-    foreign: dict[str, str] = {}
-    while True:
-        wave = min(0.5, max(0.01, deadline - time.monotonic()))
-        for info in pylsl.resolve_byprop("name", spec.name, 1, wave):
-            uid = info.uid()
-            if info.source_id() != spec.source_id:
-                if uid not in foreign:
-                    foreign[uid] = f"{info.source_id()!r} on {info.hostname()}"
-                    logger.warning("ignoring LSL stream %r (type %r) on host %s: source_id %r "
-                                   "is not the configured %r", spec.name, info.type(),
-                                   info.hostname(), info.source_id(), spec.source_id)
-                continue
-            _check_kind(info, spec, kind)
-            logger.info("LSL stream %r (source_id %r, type %r, %d channels) found on %s",
-                        spec.name, spec.source_id, info.type(), info.channel_count(),
-                        info.hostname())
-            return info
-        if time.monotonic() >= deadline:
-            break
-        time.sleep(0.02)
-    if not required:
+    try:
+        return resolve_streams(pylsl, {kind.key: (spec, kind)}, timeout_s,
+                               logger=logger)[kind.key]
+    except StreamNotFound:
+        if required:
+            raise
         return None
-    seen = (" (ignored, wrong source_id: " + "; ".join(foreign.values()) + ")") if foreign else ""
-    raise StreamNotFound(f"no LSL stream named {spec.name!r} with source_id {spec.source_id!r} "
-                         f"(type {kind.type!r}) found within {timeout_s:g} s{seen}; check "
-                         f"[lsl] {kind.key} and resolve_scope in the config")
 
 
 def _check_kind(info: Any, spec: StreamSpec, kind: StreamKind) -> None:
@@ -275,12 +332,14 @@ class LslDevice:
         self._inputs: dict[str, _Input] = {}
         self._outlets: dict[str, Any] = {}
         self._closed = False
-        self._cmd_resolver: Any | None = None
+        self._cmd_watcher: Any | None = None
         self._cmd_inlet: Any | None = None
         try:
+            infos = resolve_streams(pylsl, {key: (getattr(lsl, key), kind) for key, kind in
+                                            INPUT_STREAMS.items()}, timeout, logger=logger)
             for key, kind in INPUT_STREAMS.items():
                 spec: StreamSpec = getattr(lsl, key)
-                info = resolve_stream(pylsl, spec, kind, timeout, logger=logger)
+                info = infos[key]
                 inlet = pylsl.StreamInlet(info, max_buflen=2, max_chunklen=1, recover=True)
                 inlet.open_stream(timeout=max(timeout, 1.0))
                 dtype = inlet.np_dtype
@@ -296,10 +355,9 @@ class LslDevice:
         self._motor = self._outlets["motor"]
         self._tactor = self._outlets["tactor"]
         self._markers = self._outlets["markers"]
-        self._cmd_resolver = pylsl.ContinuousResolver(prop="name", value=lsl.commands.name,
-                                                      forget_after=5.0)
+        self._cmd_watcher = StreamWatcher(pylsl, {"commands": (lsl.commands, COMMANDS_STREAM)},
+                                          logger=logger)
         self._cmd_inlet: Any | None = None
-        self._cmd_foreign: set[str] = set()
         self._cmd_next_look = 0.0
 
     # -- inputs ---------------------------------------------------------------------------
@@ -395,26 +453,18 @@ class LslDevice:
             if now < self._cmd_next_look:
                 return []
             self._cmd_next_look = now + 1.0
-            spec = self.config.lsl.commands
-            for info in self._cmd_resolver.results():
-                if info.source_id() != spec.source_id:
-                    if info.uid() not in self._cmd_foreign:
-                        self._cmd_foreign.add(info.uid())
-                        self.log.warning("ignoring LSL stream %r on host %s: source_id %r is not "
-                                         "the configured %r", spec.name, info.hostname(),
-                                         info.source_id(), spec.source_id)
-                    continue
-                try:
-                    _check_kind(info, spec, COMMANDS_STREAM)
-                except StreamMismatch as exc:
-                    if info.uid() not in self._cmd_foreign:
-                        self._cmd_foreign.add(info.uid())
-                        self.log.warning("ignoring command stream: %s", exc)
-                    continue
+            try:
+                info = self._cmd_watcher.poll().get("commands")
+            except StreamMismatch as exc:
+                self.log.warning("ignoring the command stream: %s", exc)
+                self._cmd_watcher.close()
+                self._cmd_watcher = None
+                self._cmd_next_look = math.inf
+                info = None
+            if info is not None:
                 self._cmd_inlet = self._pylsl.StreamInlet(info, max_buflen=60, recover=True)
                 self._cmd_inlet.open_stream(timeout=1.0)
-                self.log.info("command stream %r found on %s", spec.name, info.hostname())
-                break
+                self.log.info("command stream %r found on %s", info.name(), info.hostname())
             if self._cmd_inlet is None:
                 return []
         out: list[str] = []
@@ -472,7 +522,7 @@ class LslDevice:
         self._outlets.clear()
         self._motor = self._tactor = self._markers = None
         self._cmd_inlet = None
-        self._cmd_resolver = None
+        self._cmd_watcher = None
 
     def __enter__(self) -> "LslDevice":
         return self

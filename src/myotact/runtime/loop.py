@@ -45,7 +45,7 @@ __all__ = ["Runtime", "RunResult", "COMMANDS", "sleep_until"]
 COMMANDS = {
     "trial_start": "start a trial (ends a running one first)",
     "trial_stop": "stop the running trial and write it to the recording",
-    "rezero": "re-zero: rest for [runtime] rezero_s, offsets recomputed (thresholds kept)",
+    "rezero": "re-zero: rest for [calibration] rezero_s, offsets recomputed (thresholds kept)",
     "quit": "stop the run",
 }
 
@@ -180,9 +180,9 @@ class Runtime:
         if self._rezero is not None:
             return
         self._rezero = []
-        self._rezero_until = self.clock() + self.config.runtime.rezero_s
+        self._rezero_until = self.clock() + self.config.calibration.rezero_s
         self.dev.push_marker("rezero_start")
-        self.log.info("re-zero: rest for %.1f s (motor held at zero)", self.config.runtime.rezero_s)
+        self.log.info("re-zero: rest for %.1f s (motor held at zero)", self.config.calibration.rezero_s)
 
     def _finish_rezero(self) -> None:
         window = self._rezero

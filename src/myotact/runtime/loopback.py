@@ -31,7 +31,7 @@ import numpy as np
 
 from myotact.config import Config, StreamSpec
 from myotact.devices.lsl import (INPUT_STREAMS, OUTPUT_STREAMS, COMMANDS_STREAM, import_pylsl,
-                                 make_outlet, resolve_stream)
+                                 make_outlet, resolve_streams)
 
 __all__ = ["main"]
 
@@ -142,9 +142,10 @@ def main(argv: list[str] | None = None) -> int:
 
     # receivers for the runtime's outputs
     receivers = {}
+    infos = resolve_streams(pylsl, {k: (getattr(cfg.lsl, k), kind) for k, kind in
+                                    OUTPUT_STREAMS.items()}, args.wait_motor_s)
     for key, kind in OUTPUT_STREAMS.items():
-        info = resolve_stream(pylsl, getattr(cfg.lsl, key), kind, args.wait_motor_s)
-        receivers[key] = _Receiver(pylsl, info, kind.string)
+        receivers[key] = _Receiver(pylsl, infos[key], kind.string)
         receivers[key].start()
     if cmd_out is not None:
         cmd_out.wait_for_consumers(5.0)
