@@ -378,7 +378,7 @@ class Runtime:
         # after the answer: markers, log, recording
         for ev in events:
             dev.push_marker(ev.marker)
-            (self.log.info if ev.kind == "resume" else self.log.warning)(ev.message())
+            (self.log.info if ev.kind in ("resume", "first") else self.log.warning)(ev.message())
         if not fault:
             if cmd.fast_slip:
                 dev.push_marker("fast_slip")

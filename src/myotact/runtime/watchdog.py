@@ -18,7 +18,7 @@ __all__ = ["Watchdog", "WatchdogEvent"]
 @dataclass(frozen=True)
 class WatchdogEvent:
     stream: str          # the LSL stream name
-    kind: str            # "stall", "nan", "resume", "waiting"
+    kind: str            # "stall", "nan", "resume", "first" (first sample after the start)
     silent_s: float      # how long the stream had been silent (stall/resume), else nan
 
     @property
@@ -31,8 +31,8 @@ class WatchdogEvent:
                     f"{self.silent_s * 1e3:.1f} ms): motor and tactor at zero")
         if self.kind == "nan":
             return f"watchdog: input stream {self.stream!r} sent NaN: motor and tactor at zero"
-        if self.kind == "waiting":
-            return f"watchdog: waiting for the first sample of {self.stream!r}: motor at zero"
+        if self.kind == "first":
+            return f"watchdog: first sample of {self.stream!r}"
         return f"watchdog: input stream {self.stream!r} is back: control resumes"
 
 
@@ -62,7 +62,8 @@ class Watchdog:
             old = self._state[s]
             if state != old:
                 if state == "ok":
-                    events.append(WatchdogEvent(s, "resume", silent))
+                    events.append(WatchdogEvent(s, "first" if old == "waiting" else "resume",
+                                                silent))
                 elif state != "waiting":
                     self.faults += 1
                     events.append(WatchdogEvent(s, state, silent))
