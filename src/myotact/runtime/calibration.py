@@ -64,6 +64,9 @@ def record_calibration(config: Config, device: Any, *, say: Callable[[str], None
     windows: dict[str, np.ndarray] = {}
     device.push_zero()
     device.pull()                                            # discard the backlog
+    if not device.wait("emg", config.lsl.resolve_timeout_s, InputBlock()):
+        raise CalibrationAborted(f"no sample on the sEMG stream {emg_name!r} within "
+                                 f"{config.lsl.resolve_timeout_s:g} s")
 
     def keep_alive(until: float, collect: list | None, phase: str) -> None:
         next_show = clock()
