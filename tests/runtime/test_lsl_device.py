@@ -48,6 +48,7 @@ def test_foreign_stream_with_the_right_name_and_wrong_source_id_is_ignored(make_
     spec = cfg.lsl.emg
     foreign = make_outlet(pylsl, StreamSpec(spec.name, "someone-else"), INPUT_STREAMS["emg"])
     outs = _outlets(pylsl, cfg)
+    time.sleep(0.3)                   # both answer the resolver's first wave
     with caplog.at_level(logging.WARNING, logger="myotact.lsl"):
         dev = LslDevice(cfg, resolve_timeout_s=10.0)
     try:

@@ -138,13 +138,16 @@ def test_run_records_what_was_streamed_trials_and_rezero_from_the_command_stream
         np.testing.assert_array_equal(m_val[o:o + n, 1], sig_rec["u_open"])
         np.testing.assert_array_equal(m_val[o:o + n, 2], sig_rec["motor"])
         np.testing.assert_array_equal(t_val[o:o + n, 0], sig_rec["tactor_amp"])
-        # the inputs recorded per tick are the newest samples that were pushed
-        idx = np.searchsorted(in_ts, lsl_time)
-        assert np.array_equal(in_ts[idx], lsl_time)
-        np.testing.assert_array_equal(sig_rec["pressure"], out["pressure"][idx])
-        np.testing.assert_array_equal(sig_rec["contact_raw"], out["contact"][idx])
-        np.testing.assert_array_equal(sig_rec["emg_flexor"], out["emg"][idx, 0])
-        np.testing.assert_array_equal(sig_rec["env_extensor"], out["emg"][idx, 1])
+        # the motor timestamp is that of the newest input sample the command answers
+        np.testing.assert_array_equal(lsl_time, np.maximum.reduce(
+            [extras["ts_emg"], extras["ts_pressure"], extras["ts_contact"]]))
+        # the inputs recorded per tick are the newest samples of each stream that were pushed
+        for key, rec_key, col in (("emg", "emg_flexor", 0), ("emg", "env_extensor", 1),
+                                  ("pressure", "pressure", None), ("contact", "contact_raw", None)):
+            idx = np.searchsorted(in_ts, extras[f"ts_{key}"])
+            assert np.array_equal(in_ts[idx], extras[f"ts_{key}"])
+            pushed = out[key][idx] if col is None else out[key][idx, col]
+            np.testing.assert_array_equal(sig_rec[rec_key], pushed)
     # re-zero changed the offsets: offset = −mean rest envelope (here the streamed envelopes)
     cal = reader.calibration
     assert cal["upper_flexor"] == CAL["upper_flexor"]

@@ -61,7 +61,7 @@ def test_calibrate_with_the_scripted_participant_writes_the_calibration(make_con
 
 def test_calibrate_refuses_an_impossible_calibration_naming_the_channel(make_config, tmp_path,
                                                                         spawn):
-    cfg, cfg_path = make_config(calibration={"window_s": 0.5},
+    cfg, cfg_path = make_config(calibration={"window_s": 0.8, "settle_s": 0.2},
                                 runtime={"calibration_pause_s": 0.2})
     # nobody contracts: the flexion "MVC" is rest, so no upper threshold is above its lower one
     n = 6000

@@ -219,6 +219,8 @@ def resolve_streams(pylsl: Any, wanted: dict[str, tuple[StreamSpec, StreamKind]]
     watcher = StreamWatcher(pylsl, wanted, logger=logger)
     try:
         found = watcher.wait(timeout_s)
+        time.sleep(0.05)
+        watcher.poll()                  # stragglers of the same wave: log foreign streams too
     finally:
         watcher.close()
     for key, (spec, kind) in wanted.items():

@@ -349,7 +349,8 @@ class Runtime:
                     self._rezero.append(np.array(env))
         p = float(dev.newest("pressure")[0][0])
         c = float(dev.newest("contact")[0][0])
-        newest_ts = max(dev.newest(key)[1] for key in self.keys)
+        ts_in = [dev.newest(key)[1] for key in self.keys]
+        newest_ts = max(ts_in)
         if not math.isfinite(newest_ts):
             newest_ts = clock()
         now = clock()
@@ -394,7 +395,8 @@ class Runtime:
                 float(self._env[0]), float(self._env[1]), p, c,
                 cmd.s_flexor, cmd.s_extensor, motor[0], motor[1], motor[2],
                 int(cmd.contact_side), cmd.contact_x, tact[0], tact[1], tact[2],
-                newest_ts, 1.0 if fault else 0.0, float(cmd.fast_slip), float(cmd.slow_slip)))
+                newest_ts, ts_in[0], ts_in[1], ts_in[2], 1.0 if fault else 0.0,
+                float(cmd.fast_slip), float(cmd.slow_slip)))
 
     def _after_tick(self, k: int) -> None:
         if self._rezero is not None and self.clock() >= self._rezero_until:

@@ -4,7 +4,8 @@ Per tick of a running trial one row is kept in memory (preallocated, grown by do
 trial stops the rows are written with :class:`myotact.study.recording.SessionWriter` (signals of
 §2 under ``/trials/NNN``, timing statistics as ``timing_*`` attributes there) and the per-tick
 runtime extras that are not signals of §2 (LSL timestamp of each motor sample, answer time, wake
-lateness, input age, watchdog fault, slip detections) go to ``/runtime/NNN`` of the same file.
+lateness, input age, the LSL timestamp of the newest sample of each input that the tick used,
+watchdog fault, slip detections) go to ``/runtime/NNN`` of the same file.
 """
 from __future__ import annotations
 
@@ -24,7 +25,8 @@ RECORDED_SIGNALS = (
     "tactor_amp", "tactor_hz", "tactor_env",
 )
 #: Per-tick runtime columns written to /runtime/NNN.
-RUNTIME_EXTRAS = ("lsl_time", "fault", "fast_slip", "slow_slip")
+RUNTIME_EXTRAS = ("lsl_time", "ts_emg", "ts_pressure", "ts_contact", "fault", "fast_slip",
+                  "slow_slip")
 _COLUMNS = ("t",) + RECORDED_SIGNALS + RUNTIME_EXTRAS
 _INDEX = {c: i for i, c in enumerate(_COLUMNS)}
 
@@ -61,7 +63,7 @@ class TrialBuffer:
         return out
 
     def extras(self) -> dict[str, np.ndarray]:
-        out = {"lsl_time": self.column("lsl_time")}
+        out = {k: self.column(k) for k in ("lsl_time", "ts_emg", "ts_pressure", "ts_contact")}
         for name in ("fault", "fast_slip", "slow_slip"):
             out[name] = self.column(name).astype(np.int8)
         return out
