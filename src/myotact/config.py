@@ -401,7 +401,7 @@ class RuntimeConfig:
     """Keys of the real-time runtime (myotact.runtime)."""
 
     # --- runtime keys ---
-    spin_s: float = key(0.0, "s", "the loop sleeps until this long before a tick opens, "
+    spin_s: float = key(0.0001, "s", "the loop sleeps until this long before a tick opens, "
                         "then spins (sleep overshoot margin)", lo=0.0, hi=0.01)
     late_s: float = key(0.001, "s", "a tick whose command leaves later than this after the end "
                         "of its period counts as late", lo=0.0, hi=1.0)
