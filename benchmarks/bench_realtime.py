@@ -42,8 +42,8 @@ KEYS = ("emg", "pressure", "contact", "motor", "tactor", "markers", "commands")
 
 def _config(tmp: Path, tag: str, **extra) -> Path:
     lsl = {k: {"name": f"{tag}.{k}", "source_id": f"{tag}-{k}"} for k in KEYS}
-    cfg = Config.default().replace(lsl={**lsl, "resolve_timeout_s": 30.0},
-                                   runtime={"auto_trial": True}, **extra)
+    extra.setdefault("runtime", {"auto_trial": True})
+    cfg = Config.default().replace(lsl={**lsl, "resolve_timeout_s": 30.0}, **extra)
     path = tmp / f"{tag}.toml"
     path.write_text(cfg.to_toml(), encoding="utf-8")
     return path
@@ -138,23 +138,32 @@ def main() -> None:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--duration", type=float, default=60.0, help="scripted seconds at 1 kHz")
     ap.add_argument("--baseline-s", type=float, default=10.0, help="echo baseline seconds (0: off)")
+    ap.add_argument("--realtime", action="store_true",
+                    help="run the runtime ([runtime] realtime_priority) and the loopback process "
+                         "with SCHED_FIFO priority")
     ap.add_argument("--echo", nargs=2, metavar=("CONFIG", "SECONDS"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.echo:
+        if args.realtime:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
         _echo(args.echo[0], float(args.echo[1]))
         return
     print("machine:", _machine())
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         tag = "bench" + uuid.uuid4().hex[:8]
-        cfg = _config(tmp, tag)
+        cfg = _config(tmp, tag, runtime={"auto_trial": True,
+                                         "realtime_priority": bool(args.realtime)})
+        rt = ("--realtime",) if args.realtime else ()
+        print("priority:", "SCHED_FIFO 50 (runtime and loopback)" if args.realtime else
+              "normal (SCHED_OTHER)")
         sig = _signals(tmp / "in.npz", args.duration)
         rec, out = tmp / "run.h5", tmp / "out.npz"
         t0 = time.monotonic()
         run = _spawn("-m", "myotact", "run", "--config", str(cfg), "--duration",
                      f"{args.duration + 3.0:.1f}", "--record", str(rec), "--log-level", "warning")
         src = _spawn("-m", "myotact.runtime.loopback", "--config", str(cfg), "--signals",
-                     str(sig), "--out", str(out))
+                     str(sig), "--out", str(out), *rt)
         _wait(src, run, timeout=args.duration + 120)
         wall = time.monotonic() - t0
         o = np.load(out)
@@ -166,7 +175,12 @@ def main() -> None:
             wake, answer = g["wake_late_s"][()], g["answer_s"][()]
             t = f["trials"]["000"]["t"][()]
         in_ts = o["in_ts"]
-        keep = (lsl_time >= in_ts[0]) & (lsl_time <= in_ts[-1])
+        # the ticks from the one answering the first scripted sample to the one answering the
+        # last (after that the runtime only holds the motor at zero: the source has stopped)
+        first = int(np.searchsorted(lsl_time, in_ts[0], side="left"))
+        last = int(np.searchsorted(lsl_time, in_ts[-1], side="left"))
+        keep = np.zeros(lsl_time.size, bool)
+        keep[first:last + 1] = True
         idx = np.flatnonzero(keep)
         gaps = np.diff(t[idx[0]:idx[-1] + 1])
         missed = int(np.sum(np.maximum(0, np.round(gaps / 0.001) - 1)))
@@ -177,15 +191,15 @@ def main() -> None:
               f"target < 0.1 %")
         print(f"runtime: input-to-command latency measured by the separate process: {_pct(lat)}; "
               "target p99 ≤ 2 ms")
-        age = (answer - 0.0)[keep]
-        print(f"runtime: answer time after D_k p50 {np.median(age) * 1e3:.3f} ms; wall {wall:.1f} s")
+        print(f"runtime: command sent after D_k: p50 {np.median(answer[keep]) * 1e3:.3f} ms; "
+              f"wall {wall:.1f} s")
         if args.baseline_s > 0:
             cfg_b = _config(tmp, tag + "b")
             sig_b = _signals(tmp / "in_b.npz", args.baseline_s, seed=1)
             echo = _spawn(str(Path(__file__).resolve()), "--echo", str(cfg_b),
-                          f"{args.baseline_s + 3:.1f}")
+                          f"{args.baseline_s + 3:.1f}", *rt)
             src_b = _spawn("-m", "myotact.runtime.loopback", "--config", str(cfg_b), "--signals",
-                           str(sig_b), "--out", str(tmp / "out_b.npz"))
+                           str(sig_b), "--out", str(tmp / "out_b.npz"), *rt)
             _wait(src_b, echo, timeout=args.baseline_s + 120)
             lat_b = _latency(np.load(tmp / "out_b.npz"))
             print(f"baseline echo (LSL round trip, no controller): {_pct(lat_b)}")

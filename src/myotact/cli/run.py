@@ -44,7 +44,10 @@ def run(config_path, condition, duration, record, participant, log_level):
 
     configure_liblsl(cfg.lsl)                 # before pylsl is imported
     from myotact.runtime.keyboard import Keyboard
-    from myotact.runtime.loop import Runtime
+    from myotact.runtime.loop import Runtime, set_realtime_priority
+
+    if cfg.runtime.realtime_priority:        # before the inlets: liblsl's threads inherit it
+        set_realtime_priority(log)
 
     writer = None
     if record:

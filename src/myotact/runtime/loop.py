@@ -39,7 +39,7 @@ from myotact.runtime.timing import TimingStats, TimingSummary
 from myotact.runtime.watchdog import Watchdog
 from myotact.signals import TICK_S, CommandFrame, SensorFrame
 
-__all__ = ["Runtime", "RunResult", "COMMANDS", "sleep_until"]
+__all__ = ["Runtime", "RunResult", "COMMANDS", "sleep_until", "set_realtime_priority"]
 
 #: Experimenter commands (marker inlet ``commands`` and keyboard) and what they do.
 COMMANDS = {
@@ -59,6 +59,18 @@ def sleep_until(clock: Callable[[], float], t: float, spin_s: float) -> None:
         time.sleep(rem)
     while clock() < t:
         pass
+
+
+def set_realtime_priority(logger: logging.Logger = log, priority: int = 50) -> bool:
+    """SCHED_FIFO for the calling thread and the threads it creates from now on (liblsl's
+    receivers, when called before the inlets are opened). False (and a warning) if refused."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (AttributeError, PermissionError, OSError) as exc:
+        logger.warning("real-time priority refused (%s); running at normal priority", exc)
+        return False
+    logger.info("real-time priority SCHED_FIFO %d", priority)
+    return True
 
 
 @dataclass(frozen=True)
@@ -245,12 +257,7 @@ class Runtime:
         gc.collect()
         gc.freeze()
         if self.config.runtime.realtime_priority:
-            try:
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
-                self.log.info("real-time priority SCHED_FIFO 50")
-            except (AttributeError, PermissionError, OSError) as exc:
-                self.log.warning("real-time priority refused (%s); running at normal priority",
-                                 exc)
+            set_realtime_priority(self.log)
 
     def run(self, duration_s: float | None = None) -> RunResult:
         """Run until ``duration_s`` (None: until a quit command or Ctrl-C)."""

@@ -20,8 +20,7 @@ start. ``OUT.npz`` holds what was pushed (``in_ts`` and the values) and what cam
 from __future__ import annotations
 
 import argparse
-import json
-import math
+import os
 import sys
 import threading
 import time
@@ -99,7 +98,15 @@ def main(argv: list[str] | None = None) -> int:
                          "before the signals start")
     ap.add_argument("--wait-motor-s", type=float, default=20.0,
                     help="wait this long for the runtime's streams and its first answers")
+    ap.add_argument("--realtime", action="store_true",
+                    help="SCHED_FIFO priority for this process (a measuring instrument that is "
+                         "not starved by other load)")
     args = ap.parse_args(argv)
+    if args.realtime:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
+        except (AttributeError, PermissionError, OSError) as exc:
+            print(f"loopback: real-time priority refused: {exc}", file=sys.stderr)
 
     cfg = Config.load(args.config)
     pylsl = import_pylsl(cfg.lsl)
