@@ -410,8 +410,8 @@ class RuntimeConfig:
                          lo=0.0, hi=0.00095)
     calibration_pause_s: float = key(3.0, "s", "countdown before each calibration recording",
                                      lo=0.0, hi=60.0)
-    realtime_priority: bool = key(False, "-", "ask the OS for SCHED_FIFO priority for the loop "
-                                  "(needs the right; a warning if refused)")
+    realtime_priority: bool = key(True, "-", "`myotact run` asks the OS for SCHED_FIFO priority "
+                                  "(needs the right; a warning if refused, then normal priority)")
     auto_trial: bool = key(False, "-", "start trial 0 when `myotact run` starts (as if a "
                            "trial_start command came)")
     bench_seed: int = key(0, "-", "seed of the bench and its scripted participant in "

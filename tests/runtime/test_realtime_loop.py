@@ -5,8 +5,6 @@ import numpy as np
 import pytest
 
 from conftest import finish
-from myotact.devices.lsl import LslDevice
-from myotact.runtime.loop import Runtime
 
 # envelope inputs (emg.envelope = false) and a calibration that makes them easy to predict:
 # S_f = (0.4 - 0.1) / (0.5 - 0.1) = 0.75, S_x = 0 → motor = u_close = 0.75 (standard condition)
@@ -35,20 +33,19 @@ def _answers(out):
 
 def test_stall_and_nan_set_the_motor_to_zero_at_once_and_control_resumes(make_config, tmp_path,
                                                                           spawn):
-    cfg, cfg_path = make_config(emg={"envelope": False}, calibration=CAL)
+    cfg, cfg_path = make_config(emg={"envelope": False}, calibration=CAL,
+                                runtime={"auto_trial": True})
     stall_at, stall_for, nan_at = 0.6, 0.1, 1.2
     sig = _signals(tmp_path / "in.npz", 1600)
-    out_path = tmp_path / "out.npz"
+    out_path, rec = tmp_path / "out.npz", tmp_path / "run.h5"
+    # the runtime as a user runs it: `myotact run` (real-time priority where allowed)
+    run = spawn("-m", "myotact", "run", "--config", str(cfg_path), "--duration", "3.0",
+                "--record", str(rec))
     src = spawn("-m", "myotact.runtime.loopback", "--config", str(cfg_path), "--signals",
                 str(sig), "--out", str(out_path), "--stall", f"pressure:{stall_at}:{stall_for}",
-                "--nan", f"emg:{nan_at}")
-    dev = LslDevice(cfg)
-    try:
-        rt = Runtime(cfg, "standard", dev)
-        result = rt.run(duration_s=2.4)
-    finally:
-        dev.close()
+                "--nan", f"emg:{nan_at}", "--realtime")       # an instrument not starved by load
     finish(src)
+    _, err = finish(run)
     out = np.load(out_path)
     in_ts = out["in_ts"]
     ts, motor, arrival = _answers(out)
@@ -88,8 +85,12 @@ def test_stall_and_nan_set_the_motor_to_zero_at_once_and_control_resumes(make_co
     stall = markers.index(f"watchdog_stall {p_name}")
     assert f"watchdog_resume {p_name}" in markers[stall:]
     assert f"watchdog_first {p_name}" in markers[:stall]
-    assert result.watchdog_faults >= 2
-    assert result.timing.ticks > 1500
+    assert f"input stream {p_name!r} stalled" in err and f"input stream {e_name!r} sent NaN" in err
+    import h5py
+    with h5py.File(rec, "r") as f:
+        assert f["runtime"].attrs["watchdog_faults"] >= 2
+        assert f["runtime"].attrs["timing_ticks"] > 1500
+        assert f["runtime"].attrs["timing_fault_ticks"] > 80     # the 100 ms stall, less 20 ms
 
 
 def test_run_records_what_was_streamed_trials_and_rezero_from_the_command_stream(

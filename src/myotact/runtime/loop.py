@@ -28,7 +28,6 @@ import os
 import queue
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -253,11 +252,13 @@ class Runtime:
         return now - 0.25 * self.dt
 
     def _prepare_process(self) -> None:
-        """No cyclic-GC pauses over the objects of the setup; optional real-time priority."""
+        """No cyclic-GC pauses over the objects of the setup.
+
+        (Real-time priority is the caller's choice — ``myotact run`` applies
+        ``[runtime] realtime_priority`` with :func:`set_realtime_priority` before opening the
+        inlets, so that liblsl's receiver threads inherit it.)"""
         gc.collect()
         gc.freeze()
-        if self.config.runtime.realtime_priority:
-            set_realtime_priority(self.log)
 
     def run(self, duration_s: float | None = None) -> RunResult:
         """Run until ``duration_s`` (None: until a quit command or Ctrl-C)."""
@@ -332,7 +333,7 @@ class Runtime:
             dev.wait(missing[0], remaining, block)
             if len(missing) > 1:
                 for key in missing[1:]:
-                    dev._pull_one(key, 0.0, block)
+                    dev.wait(key, 0.0, block)
             missing = [key for key in self.keys if not block.count(key)]
         # inputs of this tick
         for key in self.keys:

@@ -24,7 +24,6 @@ import os
 import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 

@@ -226,7 +226,6 @@ class BenchServer:
         o_emg, o_p, o_c = outs["emg"], outs["pressure"], outs["contact"]
         t0 = clock() + 0.002
         k = 0
-        applied_while_stalled = 0
         try:
             while True:
                 deadline = t0 + k * dt
