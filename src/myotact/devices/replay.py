@@ -27,12 +27,12 @@ import numpy as np
 from myotact.config import Condition, Config
 from myotact.control.controller import Controller
 from myotact.control.envelope import EnvelopeFilter
-from myotact.control.pressure import hold_last_good
+from myotact.control.pressure import INPUT_LIMIT_V, hold_last_good
 from myotact.signals import (REPLAY_OUTPUT_COLUMNS, TICK_S, CommandFrame, ContactSide,
                              SensorFrame)
 
 __all__ = ["ReplayError", "ReplayData", "ReplayDevice", "input_columns", "read_replay_csv",
-           "write_replay_csv", "replay_arrays", "replay_file", "example_signals",
+           "write_replay_csv", "replay_arrays", "iter_replay", "replay_file", "ReplaySummary", "example_signals",
            "RATE_TOLERANCE_S"]
 
 #: Largest accepted deviation of a row's time step from the 1 ms tick, s.
@@ -81,7 +81,7 @@ def read_replay_csv(path: str | Path, config: Config | None = None) -> ReplayDat
     path = Path(path)
     cols = input_columns(cfg)
     try:
-        fh = open(path, newline="", encoding="utf-8")
+        fh = open(path, newline="", encoding="utf-8-sig")
     except OSError as exc:
         raise ReplayError(f"{path}: cannot open ({exc.strerror})") from None
     with fh:
@@ -157,7 +157,7 @@ def read_replay_csv(path: str | Path, config: Config | None = None) -> ReplayDat
 
 def _data_lines(path: Path) -> list[int]:
     out = []
-    with open(path, newline="", encoding="utf-8") as fh:
+    with open(path, newline="", encoding="utf-8-sig") as fh:
         reader = csv.reader(fh)
         next(reader)
         for row in reader:
@@ -166,9 +166,9 @@ def _data_lines(path: Path) -> list[int]:
     return out
 
 
-def replay_arrays(data: ReplayData, config: Config | None = None,
-                  condition: str | Condition = "standard") -> list[CommandFrame]:
-    """The command frames of the controller run tick by tick on ``data``."""
+def iter_replay(data: ReplayData, config: Config | None = None,
+                condition: str | Condition = "standard"):
+    """Yield the command frame of each tick of the controller run on ``data``."""
     cfg = config or Config.default()
     t = data.t
     ef, ex = data.emg_flexor, data.emg_extensor
@@ -178,35 +178,60 @@ def replay_arrays(data: ReplayData, config: Config | None = None,
         # controller so that the tick is still a fault tick.
         raw = np.column_stack([hold_last_good(ef), hold_last_good(ex)])
         env = EnvelopeFilter(cfg).process(raw)
-        env[~np.isfinite(ef), 0] = np.nan
-        env[~np.isfinite(ex), 1] = np.nan
+        with np.errstate(invalid="ignore"):
+            env[~(np.abs(ef) < INPUT_LIMIT_V), 0] = np.nan
+            env[~(np.abs(ex) < INPUT_LIMIT_V), 1] = np.nan
         ef, ex = env[:, 0], env[:, 1]
         cfg = cfg.replace(emg={"envelope": False})
-    ctrl = Controller(cfg, condition)
-    step = ctrl.step
-    return [step(SensorFrame(a, b, c, d, e)) for a, b, c, d, e in zip(
-        t.tolist(), ef.tolist(), ex.tolist(), data.pressure.tolist(), data.contact_raw.tolist())]
+    step = Controller(cfg, condition).step
+    for a, b, c, d, e in zip(t.tolist(), ef.tolist(), ex.tolist(), data.pressure.tolist(),
+                             data.contact_raw.tolist()):
+        yield step(SensorFrame(a, b, c, d, e))
 
 
-def write_replay_csv(path: str | Path, frames: list[CommandFrame]) -> None:
-    """Write command frames as the replay output CSV (``REPLAY_OUTPUT_COLUMNS``)."""
-    labels = _LABELS
+def replay_arrays(data: ReplayData, config: Config | None = None,
+                  condition: str | Condition = "standard") -> list[CommandFrame]:
+    """The command frames of the controller run tick by tick on ``data``."""
+    return list(iter_replay(data, config, condition))
+
+
+def _row(c: CommandFrame, labels=_LABELS) -> str:
+    return (f"{c.t!r},{c.s_flexor!r},{c.s_extensor!r},{c.u_close!r},{c.u_open!r},{c.motor!r},"
+            f"{labels[c.contact_side]},{c.contact_x!r},{c.tactor_amp!r},{c.tactor_hz!r},"
+            f"{c.tactor_env!r},{c.fast_slip},{c.slow_slip}\n")
+
+
+def write_replay_csv(path: str | Path, frames) -> None:
+    """Write command frames (any iterable) as the replay output CSV (``REPLAY_OUTPUT_COLUMNS``)."""
     with open(path, "w", newline="", encoding="utf-8") as fh:
         fh.write(",".join(REPLAY_OUTPUT_COLUMNS) + "\n")
-        fh.writelines([
-            f"{c.t!r},{c.s_flexor!r},{c.s_extensor!r},{c.u_close!r},{c.u_open!r},{c.motor!r},"
-            f"{labels[c.contact_side]},{c.contact_x!r},{c.tactor_amp!r},{c.tactor_hz!r},"
-            f"{c.tactor_env!r},{c.fast_slip},{c.slow_slip}\n"
-            for c in frames])
+        fh.writelines(map(_row, frames))
+
+
+@dataclass(frozen=True)
+class ReplaySummary:
+    ticks: int
+    fast_slips: int
+    slow_slips: int
+    faults: int
 
 
 def replay_file(input_path: str | Path, output_path: str | Path, config: Config | None = None,
-                condition: str | Condition = "standard") -> list[CommandFrame]:
-    """Read, replay and write; returns the command frames."""
+                condition: str | Condition = "standard") -> ReplaySummary:
+    """Read, replay and write, streaming (no list of frames is kept); returns the counts."""
     data = read_replay_csv(input_path, config)
-    frames = replay_arrays(data, config, condition)
-    write_replay_csv(output_path, frames)
-    return frames
+    counts = [0, 0, 0, 0]
+
+    def counted(frames):
+        for c in frames:
+            counts[0] += 1
+            counts[1] += c.fast_slip
+            counts[2] += c.slow_slip
+            counts[3] += c.fault
+            yield c
+
+    write_replay_csv(output_path, counted(iter_replay(data, config, condition)))
+    return ReplaySummary(*counts)
 
 
 class ReplayDevice:
@@ -254,7 +279,8 @@ class ReplayDevice:
 def example_signals(duration_s: float = 8.0, seed: int = 0) -> ReplayData:
     """A synthetic recording of one grasp, raw sEMG at 1 kHz, for trying ``myotact replay``.
 
-    Rest; a flexion burst closes the hand; a palmar contact near the fingertip; the pressure
+    Rest with a brief dorsal touch (s = 0.8); a flexion burst closes the hand; a palmar contact
+    near the fingertip (s = 0.42); the pressure
     rises past the grasp threshold; a fast slip (the pressure drops by half in 15 ms) and a slow
     one (the force sags by 60 % over 0.8 s); an extension burst opens the hand and the pressure falls to 0.
     sEMG: Gaussian noise band-limited to 20–450 Hz, its amplitude following the activation,
@@ -287,6 +313,7 @@ def example_signals(duration_s: float = 8.0, seed: int = 0) -> ReplayData:
     pressure = 5.0 * 1e3 / (1e3 + r_s) + rng.normal(0, 0.003, n)
 
     contact = np.where((frac > 0.22) & (frac < 0.88), 0.5 + 4.0 * 0.42, 0.0)   # palmar, s=0.42
+    contact = np.where((frac > 0.05) & (frac < 0.09), 0.5 + 4.0 * 0.8, contact)  # dorsal touch
     contact = contact + rng.normal(0, 0.005, n)
     return ReplayData(t, emg_f, emg_x, pressure, contact)
 
