@@ -92,6 +92,7 @@ class TactorPerception:
         self._amp_peak = 0.0
         self._side_decided = False
         self._sweep_need = 1.0
+        self._last_x_t = 0.0
 
     def set_trial(self, trial: int) -> None:
         self.trial = trial
@@ -119,8 +120,8 @@ class TactorPerception:
             self._amp_peak = amp
             self._side_decided = False
             # per-vibration draw of the frequency change needed to notice the sweep
-            self._sweep_need = p.weber_frequency * math.exp(self._rng.normal(0.0, 0.25)) / max(
-                self.r, 0.3)
+            self._sweep_need = p.weber_frequency * math.exp(self._rng.normal(0.0, 0.3)) * math.sqrt(
+                p.learn_rinf / max(self.r, 0.1))
             ev = ("on", t, 0.0)
         elif felt:
             self._mod_max = max(self._mod_max, env_max)
@@ -144,6 +145,14 @@ class TactorPerception:
             i_hat = self._amp_peak * math.exp(self._rng.normal(0.0, w))
             x_hat = min(1.0, max(0.0, 1.0 - (i_hat / _A_REF) ** 2))
             self._delay.append((t + p.reaction_s, ("side", side, x_hat)))
+            self._last_x_t = t
+        if (self._raw_on and self._side_decided and t - self._last_x_t >= 0.5):
+            # a held contact: the intensity keeps telling where it is
+            self._last_x_t = t
+            w = p.jnd_intensity_db / 20.0 * math.log(10.0)
+            i_hat = amp * math.exp(self._rng.normal(0.0, w))
+            x_hat = min(1.0, max(0.0, 1.0 - (i_hat / _A_REF) ** 2))
+            self._delay.append((t + p.reaction_s, ("x", 0, x_hat)))
         if self._raw_on and hz > 0 and (self.carrier_hz - hz) / self.carrier_hz > self._sweep_need:
             self._sweep_need = float("inf")
             self._delay.append((t + p.reaction_s, ("grasp", 0, 0.0)))
@@ -158,6 +167,8 @@ class TactorPerception:
                 pc.felt, pc.offset_t, pc.grasp, pc.side = False, t, False, 0
             elif kind == "side" and pc.felt:
                 pc.side, pc.x_hat = a, b
+            elif kind == "x" and pc.felt and pc.side:
+                pc.x_hat = 0.5 * (pc.x_hat + b) if math.isfinite(pc.x_hat) else b
             elif kind == "grasp" and pc.felt:
                 pc.grasp = True
         return pc
@@ -173,10 +184,13 @@ class CuePerception:
         self.stall = False          # hand perceived as stalled (closed on something or fully)
         self.push = False           # pushing against something felt at the wrist
         self.push_dir = np.zeros(3)  # felt direction of the resistance (coarse)
+        self.push_t = -1.0           # percept time of the last push onset
+        self.stall_t = -1.0          # percept time of the last stall onset
         self._stall_raw = False
         self._push_raw = False
         self._stall_missed = False
         self._push_thr = params.wrist_force_threshold_n
+        self._f_base = None          # the load one is used to (hand weight): adapts in ~1 s
 
     def update(self, t: float, stalled: bool, wrist_force_n: np.ndarray) -> None:
         p = self.p
@@ -188,7 +202,14 @@ class CuePerception:
         elif not stalled and self._stall_raw:
             self._stall_raw = False
             self._delay.append((t + p.stall_delay_s, ("stall", False)))
-        f = float(np.linalg.norm(wrist_force_n))
+        wf = np.asarray(wrist_force_n, float)
+        if self._f_base is None:
+            self._f_base = wf.copy()
+        dev = wf - self._f_base
+        # a person feels a change of load, not the steady weight of the hand
+        self._f_base += 0.01 * dev if not self._push_raw else 0.002 * dev
+        wrist_force_n = dev
+        f = float(np.linalg.norm(dev))
         if not self._push_raw and f > self._push_thr:
             self._push_raw = True
             direction = wrist_force_n / max(f, 1e-9)
@@ -201,9 +222,12 @@ class CuePerception:
         while self._delay and self._delay[0][0] <= t:
             _, (kind, val) = self._delay.popleft()
             if kind == "stall":
+                if val and not self.stall:
+                    self.stall_t = t
                 self.stall = val
             elif val is None:
                 self.push = False
             else:
                 self.push = True
+                self.push_t = t
                 self.push_dir = val
