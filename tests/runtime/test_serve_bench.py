@@ -77,3 +77,28 @@ def test_calibrate_refuses_an_impossible_calibration_naming_the_channel(make_con
     assert "calibration refused" in err and ("flexor" in err or "extensor" in err)
     assert not (tmp_path / "c.toml").exists()
     src.send_signal(2)
+
+
+def test_a_simulated_participant_closes_the_hand_on_the_cylinder_over_lsl(make_config, tmp_path,
+                                                                          spawn):
+    from myotact.runtime.serve import participant_calibration
+
+    base, _ = make_config()
+    cfg, cfg_path = make_config(calibration=participant_calibration(base, condition="tactile"),
+                                runtime={"auto_trial": True})
+    truth, rec = tmp_path / "truth.npz", tmp_path / "run.h5"
+    run = spawn("-m", "myotact", "run", "--config", str(cfg_path), "--condition", "tactile",
+                "--duration", "11", "--record", str(rec))
+    bench = spawn("-m", "myotact", "serve-bench", "--config", str(cfg_path), "--script",
+                  "participant", "--condition", "tactile", "--duration", "8", "--truth",
+                  str(truth))
+    finish(bench, 90)
+    finish(run, 90)
+    tr = np.load(truth)
+    # the participant reached, closed the hand through its sEMG and the runtime, and squeezed the
+    # cylinder: the thumb sensor reached the grasp threshold (the bench's physics, not a script)
+    assert tr["motor"].max() > 0.1
+    assert tr["pressure"].max() >= cfg.reflex.p_grasp_v
+    from myotact.study.recording import SessionReader
+    _, sig = SessionReader(rec).trial(0)
+    assert sig["tactor_amp"].max() > 0          # the tactile condition's feedback was streamed

@@ -14,17 +14,25 @@ from myotact.cli.run import load_config, setup_logging
 @click.option("--duration", type=click.FloatRange(min=0.0, min_open=True),
               help="Serve for S seconds after the participant's script starts (default: until "
                    "Ctrl-C).")
-@click.option("--script", type=click.Choice(["grasp", "calibration", "rest"]), default="grasp",
-              show_default=True,
-              help="grasp: reach, grasp and lift the cylinder; calibration: follow the "
-                   "instructions of `myotact calibrate`; rest: arm still, muscles relaxed.")
+@click.option("--script", type=click.Choice(["grasp", "calibration", "rest", "participant"]),
+              default="grasp", show_default=True,
+              help="grasp: scripted reach, grasp and lift of the cylinder; calibration: follow "
+                   "the instructions of `myotact calibrate`; rest: arm still, muscles relaxed; "
+                   "participant: a simulated participant (myotact.participants) does the task.")
+@click.option("--emg", type=click.Choice(["scripted", "participant"]),
+              help="Whose sEMG: the scripted participant's (default) or the simulated "
+                   "participant's (default with --script participant; use it with --script "
+                   "calibration to calibrate that person).")
+@click.option("--condition", type=click.Choice(["standard", "tactile"]), default="standard",
+              show_default=True, help="Condition of the simulated participant (what it expects "
+                                      "to feel).")
 @click.option("--seed", type=int, help="Bench and participant seed (default [runtime] bench_seed).")
 @click.option("--truth", type=click.Path(dir_okay=False),
               help="Write the motion-capture truth (object position, aperture, motor) to this "
                    ".npz at the end.")
 @click.option("--log-level", type=click.Choice(["debug", "info", "warning", "error"]),
               default="info", show_default=True)
-def serve_bench(config_path, duration, script, seed, truth, log_level):
+def serve_bench(config_path, duration, script, emg, condition, seed, truth, log_level):
     """Publish the bench's sEMG, pressure and contact at 1 kHz over LSL and apply the motor
     commands that come back, driven by a scripted participant; the script starts when the
     runtime answers."""
@@ -35,7 +43,11 @@ def serve_bench(config_path, duration, script, seed, truth, log_level):
     configure_liblsl(cfg.lsl)
     from myotact.runtime.serve import BenchServer
 
-    server = BenchServer(cfg, script=script, seed=seed, logger=log)
+    try:
+        server = BenchServer(cfg, script=script, seed=seed, emg=emg, condition=condition,
+                             logger=log)
+    except ValueError as exc:
+        raise click.ClickException(str(exc)) from None
     log.info("serving the bench as %s, %s, %s (script %s)", cfg.lsl.emg.name,
              cfg.lsl.pressure.name, cfg.lsl.contact.name, script)
     try:

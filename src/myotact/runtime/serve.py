@@ -32,8 +32,8 @@ from myotact.config import Config
 from myotact.devices.lsl import (INPUT_STREAMS, OUTPUT_STREAMS, StreamWatcher, import_pylsl,
                                  make_outlet)
 
-__all__ = ["BenchServer", "GraspScript", "CalibrationScript", "scripted_calibration",
-           "emg_synth"]
+__all__ = ["BenchServer", "GraspScript", "CalibrationScript", "ParticipantScript",
+           "scripted_calibration", "participant_calibration", "emg_synth"]
 
 log = logging.getLogger("myotact.serve")
 
@@ -64,6 +64,25 @@ def scripted_calibration(config: Config, seed: int | None = None,
     flex = synth.hold(1.0, 0.0, window_s)
     synth.hold(0.0, 0.0, 1.0)
     ext = synth.hold(0.0, 1.0, window_s)
+    return dict(calibrate(rest, flex, ext, config).as_config_section())
+
+
+def participant_calibration(config: Config, seed: int | None = None,
+                            condition: str = "standard") -> dict[str, float]:
+    """The ``[calibration]`` of the simulated participant that ``--script participant`` draws
+    with ``seed``: its three calibration windows through :func:`myotact.control.calibrate`
+    (raises :class:`~myotact.control.CalibrationError` if this person's crosstalk makes it
+    impossible — try another seed, as an experimenter would re-place the electrodes)."""
+    from myotact.bench import Bench
+    from myotact.control import calibrate
+
+    seed = config.runtime.bench_seed if seed is None else seed
+    bench = Bench(config, seed=seed)
+    try:
+        person = ParticipantScript(config, bench, condition, seed).participant
+    finally:
+        bench.close()
+    rest, flex, ext = person.calibration_windows(config.calibration.window_s)
     return dict(calibrate(rest, flex, ext, config).as_config_section())
 
 
@@ -157,10 +176,47 @@ class CalibrationScript:
             self.intent = (0.0, 0.0)
 
 
+class ParticipantScript:
+    """A simulated participant of :mod:`myotact.participants` doing the task over LSL.
+
+    Drawn from the population model with ``seed`` (same seed → same person, in either condition),
+    it has practised with the config's ``[calibration]`` (calibrate it with ``myotact calibrate``
+    against ``serve-bench --script calibration --emg participant`` first). Every policy period
+    (10 ms) it perceives its own arm (``bench.proprioception()``) and the tactor command that
+    came back on the tactor stream (through its perception model), and acts: wrist target and
+    intended muscle activity, turned into the next period's sEMG.
+    """
+
+    def __init__(self, config: Config, bench: Any, condition: str, seed: int) -> None:
+        from myotact.participants import Participant, Population, TaskKnowledge
+
+        self.rng = np.random.default_rng(seed)
+        params = Population(config).draw("serve-bench", condition, self.rng)
+        self.participant = Participant(params)
+        self.participant.learn_calibration(config.calibration)
+        self.knowledge = TaskKnowledge.from_geometry(bench.geometry)
+        self.period = max(1, int(round(params.policy.period_s / 0.001)))
+        self.started = False
+
+    def begin(self, carrier_hz: float) -> None:
+        self.participant.begin_trial(self.knowledge, self.rng, 0, carrier_hz=carrier_hz)
+        self.started = True
+
+    def act(self, bench: Any, t: float, amp: float, hz: float, env_lo: float, env_hi: float):
+        from myotact.participants import Proprioception
+
+        raw = bench.proprioception()
+        pr = Proprioception(t, np.asarray(raw.wrist_pos, float),
+                            np.asarray(raw.wrist_force_n, float), float(raw.finger_speed_m_s),
+                            bool(raw.stalled))
+        return self.participant.act(pr, amp, hz, env_lo, env_hi, trial_over=False)
+
+
 class BenchServer:
     """Serve the bench over LSL; ``run(duration_s)`` returns the truth trace (for tests/docs)."""
 
     def __init__(self, config: Config, *, script: str = "grasp", seed: int | None = None,
+                 emg: str | None = None, condition: str = "standard",
                  logger: logging.Logger = log) -> None:
         from myotact.bench import Bench
 
@@ -171,9 +227,17 @@ class BenchServer:
         seed = config.runtime.bench_seed if seed is None else seed
         self.bench = Bench(config, seed=seed)
         self.bench.reset()
-        self.synth = emg_synth(seed + 1)
-        if script not in ("grasp", "calibration", "rest"):
-            raise ValueError(f"script {script!r}: expected grasp, calibration or rest")
+        if script not in ("grasp", "calibration", "rest", "participant"):
+            raise ValueError(f"script {script!r}: expected grasp, calibration, rest or "
+                             "participant")
+        emg = emg or ("participant" if script == "participant" else "scripted")
+        if emg not in ("scripted", "participant"):
+            raise ValueError(f"emg {emg!r}: expected scripted or participant")
+        if script == "participant" and emg != "participant":
+            raise ValueError("script 'participant' makes its own sEMG (emg = participant)")
+        self.person = ParticipantScript(config, self.bench, condition, seed) \
+            if emg == "participant" else None
+        self.synth = self.person.participant.emg if self.person is not None else emg_synth(seed + 1)
         self.script_name = script
         self.grasp = GraspScript(self.bench.geometry)
         self.calib = CalibrationScript()
@@ -190,6 +254,9 @@ class BenchServer:
         wanted = {"motor": (config.lsl.motor, OUTPUT_STREAMS["motor"])}
         if script == "calibration":
             wanted["markers"] = (config.lsl.markers, OUTPUT_STREAMS["markers"])
+        if script == "participant":
+            wanted["tactor"] = (config.lsl.tactor, OUTPUT_STREAMS["tactor"])
+        self._tactor_inlet = None
         self._watcher = StreamWatcher(pylsl, wanted, logger=logger)
 
     def _look_for_runtime(self) -> None:
@@ -204,6 +271,10 @@ class BenchServer:
             self._motor_inlet = pylsl.StreamInlet(found["motor"], max_buflen=1, max_chunklen=1)
             self._motor_inlet.open_stream(2.0)
             self._motor_buf = np.zeros((256, 3))
+        if self._tactor_inlet is None and "tactor" in found:
+            self._tactor_inlet = pylsl.StreamInlet(found["tactor"], max_buflen=1, max_chunklen=1)
+            self._tactor_inlet.open_stream(2.0)
+            self._tactor_buf = np.zeros((256, 3))
         if self._marker_inlet is None and "markers" in found:
             self._marker_inlet = pylsl.StreamInlet(found["markers"], max_buflen=60)
             self._marker_inlet.open_stream(2.0)
@@ -226,6 +297,8 @@ class BenchServer:
         o_emg, o_p, o_c = outs["emg"], outs["pressure"], outs["contact"]
         t0 = clock() + 0.002
         k = 0
+        tact_amp, tact_hz, tact_lo, tact_hi = 0.0, 0.0, math.inf, -math.inf
+        rezero_asked = False
         try:
             while True:
                 deadline = t0 + k * dt
@@ -234,8 +307,7 @@ class BenchServer:
                     time.sleep(rem)
                 now = clock()
                 # the runtime's command
-                if self._motor_inlet is None or (self._marker_inlet is None and
-                                                 self.script_name == "calibration"):
+                if len(self._watcher.found) < len(self._watcher.wanted):
                     self._look_for_runtime()
                 if self._motor_inlet is not None:
                     _, ts = self._motor_inlet.pull_chunk(timeout=0.0, max_samples=256,
@@ -247,6 +319,15 @@ class BenchServer:
                             script_t0 = now + start_after_s
                             self.log.info("runtime answers; script %r starts in %.1f s",
                                           self.script_name, start_after_s)
+                if self._tactor_inlet is not None:
+                    _, tts = self._tactor_inlet.pull_chunk(timeout=0.0, max_samples=256,
+                                                           dest_obj=self._tactor_buf,
+                                                           as_numpy=True)
+                    for row in self._tactor_buf[:len(tts)]:
+                        tact_amp = max(tact_amp, float(row[0]))
+                        tact_hz = float(row[1])
+                        tact_lo = min(tact_lo, float(row[2]))
+                        tact_hi = max(tact_hi, float(row[2]))
                 if self._marker_inlet is not None:
                     while True:
                         s, _ = self._marker_inlet.pull_sample(timeout=0.0)
@@ -266,6 +347,23 @@ class BenchServer:
                         intent = intent_for_s(self.config, s_f, s_x)
                 elif self.script_name == "calibration":
                     intent = self.calib.intent
+                person = self.person
+                if self.script_name == "participant":
+                    if st >= 0 and not person.started:
+                        person.begin(self.config.feedback.carrier_hz)
+                        ei = emg_buf.shape[0]
+                    if person.started and ei >= emg_buf.shape[0]:
+                        if tact_lo > tact_hi:
+                            tact_lo = tact_hi = 0.0
+                        act = person.act(bench, st, tact_amp, tact_hz, tact_lo, tact_hi)
+                        tact_amp, tact_lo, tact_hi = 0.0, math.inf, -math.inf
+                        bench.set_wrist_target(act.wrist_pos, act.wrist_quat)
+                        if act.rezero and not rezero_asked:
+                            rezero_asked = True
+                            self.log.info("the participant is at the re-zero position and asks "
+                                          "for a re-zero (send `rezero` on the command stream)")
+                        emg_buf = person.participant.emg_block(person.period)
+                        ei = 0
                 if ei >= emg_buf.shape[0]:
                     emg_buf = self.synth.synthesise(intent[0], intent[1], 10)
                     ei = 0
@@ -296,4 +394,5 @@ class BenchServer:
         self.outlets.clear()
         self._motor_inlet = None
         self._marker_inlet = None
+        self._tactor_inlet = None
         self.bench.close()
