@@ -68,12 +68,18 @@ def test_stall_and_nan_set_the_motor_to_zero_at_once_and_control_resumes(make_co
     after = (ts > in_ts[i1 + 10]) & (ts < in_ts[i1 + 300])
     assert after.sum() > 200
     np.testing.assert_allclose(motor[after], 0.75, atol=1e-12)
-    # a NaN: the command answering that sample is zero; the next ones are control again
+    # a NaN: the tick that received the NaN sEMG sample sent zero (the runtime's record says
+    # which tick that was: ts_emg = timestamp of the newest sEMG sample it used)
+    from myotact.runtime.recorder import read_runtime_extras
+    from myotact.study.recording import SessionReader
     j = int(round(nan_at * 1000))
-    assert np.all(motor[ts == in_ts[j]] == 0.0)
-    # (a tick that got the NaN sample together with the next one answers with the next one's
-    # timestamp: it is zero too)
-    assert np.any(motor[(ts == in_ts[j]) | (ts == in_ts[j + 1])] == 0.0)
+    extras = read_runtime_extras(rec, 0)
+    _, sig_rec = SessionReader(rec).trial(0)
+    r = int(np.searchsorted(extras["ts_emg"], in_ts[j], side="left"))
+    assert extras["ts_emg"][r] in (in_ts[j], in_ts[j + 1])
+    assert extras["fault"][r] == 1 and sig_rec["motor"][r] == 0.0
+    # ... and that command reached the other process as a zero
+    assert 0.0 in motor[ts == extras["lsl_time"][r]]
     np.testing.assert_allclose(motor[(ts > in_ts[j + 3]) & (ts < in_ts[j + 200])], 0.75,
                                atol=1e-12)
     # markers name the stream; the run counted the faults

@@ -3,6 +3,7 @@ and ``myotact calibrate`` with the bench's scripted participant."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from conftest import finish
 from myotact.config import Config
@@ -79,6 +80,7 @@ def test_calibrate_refuses_an_impossible_calibration_naming_the_channel(make_con
     src.send_signal(2)
 
 
+@pytest.mark.slow
 def test_a_simulated_participant_closes_the_hand_on_the_cylinder_over_lsl(make_config, tmp_path,
                                                                           spawn):
     from myotact.runtime.serve import participant_calibration
