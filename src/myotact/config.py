@@ -165,7 +165,8 @@ class LslConfig:
     commands: StreamSpec = key(StreamSpec("myotact.commands", "myotact-commands"), "-",
                                "optional marker inlet of experimenter commands: trial_start, "
                                "trial_stop, rezero, quit")
-    resolve_timeout_s: float = key(10.0, "s", "how long to look for each input stream at start",
+    resolve_timeout_s: float = key(10.0, "s", "how long to look for the input streams at start "
+                                   "(and to wait for their first samples)",
                                    lo=0.01, hi=600.0)
     resolve_scope: str = key("machine", "-", "liblsl multicast ResolveScope: machine = this "
                              "computer only", choices=("machine", "link", "site", "organization",

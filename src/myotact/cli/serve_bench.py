@@ -34,8 +34,8 @@ from myotact.cli.run import load_config, setup_logging
               default="info", show_default=True)
 def serve_bench(config_path, duration, script, emg, condition, seed, truth, log_level):
     """Publish the bench's sEMG, pressure and contact at 1 kHz over LSL and apply the motor
-    commands that come back, driven by a scripted participant; the script starts when the
-    runtime answers."""
+    commands that come back, driven by a scripted or a simulated participant; the script starts
+    when the runtime answers."""
     log = setup_logging(log_level)
     cfg = load_config(config_path)
     from myotact.devices.lsl import configure_liblsl
