@@ -193,6 +193,17 @@ def main() -> None:
               "target p99 ≤ 2 ms")
         print(f"runtime: command sent after D_k: p50 {np.median(answer[keep]) * 1e3:.3f} ms; "
               f"wall {wall:.1f} s")
+        # who stalled: the longest pause between two pushes of the source, and between two
+        # executed ticks of the runtime (a pause in both at once = the whole VM was descheduled)
+        src_gap = np.diff(in_ts)
+        g_src = int(np.argmax(src_gap))
+        tick_gap = np.diff(t[idx[0]:idx[-1] + 1])
+        g_rt = int(np.argmax(tick_gap))
+        t_rt = lsl_time[idx[0] + g_rt] - in_ts[0]
+        print(f"longest pause: source {src_gap[g_src] * 1e3:.1f} ms at {in_ts[g_src] - in_ts[0]:.2f} s"
+              f" of the script; runtime {tick_gap[g_rt] * 1e3:.1f} ms at {t_rt:.2f} s; source "
+              f"pushes > 5 ms apart: {int(np.sum(src_gap > 0.005))}, runtime ticks > 5 ms apart: "
+              f"{int(np.sum(tick_gap > 0.005))}")
         if args.baseline_s > 0:
             cfg_b = _config(tmp, tag + "b")
             sig_b = _signals(tmp / "in_b.npz", args.baseline_s, seed=1)
