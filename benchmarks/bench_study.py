@@ -64,6 +64,10 @@ def main() -> None:
         cfg = cfg.replace(study={"practice_vision_successes": 1, "practice_vision_max_s": 60.0,
                                  "practice_blind_s": 60.0})
     tmp = None
+    before = None
+    if args.existing is None:
+        from myotact.bench import Bench
+        before = bare_steps_per_s(Bench(cfg, seed=0).model_xml())
     if args.existing is not None:
         out = args.existing
         run = json.loads((out / "run.json").read_text())
@@ -82,6 +86,9 @@ def main() -> None:
     with h5py.File(session) as f:
         xml = f["meta/model_xml"][()].decode()
     rate = bare_steps_per_s(xml)
+    if before is not None:               # the machine is shared: bare physics before and after
+        print(f"bare mj_step before the study: {before:,.0f}, after: {rate:,.0f} steps/s")
+        rate = 0.5 * (before + rate)
     bare_s = run["steps"] / rate
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"mujoco {mujoco.__version__}")
@@ -89,7 +96,7 @@ def main() -> None:
           f"{run['workers']} workers")
     print(f"steps {run['steps']}, simulated {run['simulated_s']:.1f} s, wall {run['wall_s']:.1f} s"
           f" ({run['simulated_s'] / run['wall_s']:.2f} x real time)")
-    print(f"bare mj_step: {rate:,.0f} steps/s -> {bare_s:.1f} s for the study's steps (1 core)")
+    print(f"bare mj_step (mean): {rate:,.0f} steps/s -> {bare_s:.1f} s for the study's steps (1 core)")
     print(f"wall / bare = {run['wall_s'] / bare_s:.2f}; "
           f"wall x workers / bare = {run['wall_s'] * run['workers'] / bare_s:.2f}")
     if tmp is not None:
