@@ -178,3 +178,29 @@ def test_geometry_from_the_bench_layout():
     dx = g.end_center_m[0] - g.start_center_m[0]
     assert dx == pytest.approx(bg.BIN_SEPARATION_M)                     # SYSTEM.md §4: 17.5 cm
     assert g.table_z_m == bg.PLATE_TOP_Z
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-0.05, 0.25), st.floats(-0.05, 0.05), st.floats(0.0, 0.2),
+                          st.booleans()), min_size=2, max_size=8))
+def test_score_invariants_on_random_paths(points):
+    """Any path: the score is a milestone value, never falls, success ⇔ 1, and scoring the
+    trajectory cut at the success gives the same result (the trial ends there)."""
+    wps = [(0.5 * i, x, y, z + 0.01) for i, (x, y, z, _) in enumerate(points)]
+    events = [(0.5 * i, o) for i, (_, _, _, o) in enumerate(points)]
+    t, pos, hand = path(wps, events, 0.5 * len(points))
+    sc = TrialScorer(G)
+    last = 0.0
+    for i in range(t.size):
+        s, done = sc.update(t[i], pos[i], hand[i])
+        assert s in (0.0, SCORE_LIFTED, SCORE_NEAR, 1.0) and s >= last
+        assert done == (s == 1.0)
+        last = s
+    res = score_trajectory(t, pos, hand, G)
+    assert res.score == last
+    if res.success:
+        k = int(np.searchsorted(t, res.success_time_s)) + 1
+        assert score_trajectory(t[:k], pos[:k], hand[:k], G) == res
