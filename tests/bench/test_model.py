@@ -8,7 +8,7 @@ import pytest
 from myotact.bench import Bench, geometry
 from myotact.bench.handgen import ASSET, hand_xml
 from myotact.bench.scene import SCENE_XML
-from myotact.bench.scripted import close_until, hold, move_wrist
+from myotact.bench.scripted import hold, move_wrist
 from myotact.bench.sensors import adc_quantise, divider_volts, force_from_volts, strip_s
 from myotact.config import Config, ConfigError
 from myotact.devices.bench import BenchDevice
@@ -132,7 +132,8 @@ def test_reset_restores_the_start():
 
 
 def test_pressure_curve_matches_the_agreed_divider():
-    # the team's agreed curve (brief): 1 N → 0.45 V, 2.5 N → 1.0 V, 10 N → 2.5 V, 100 N → 4.55 V
+    # the team's agreed curve (team brief): 1 N → 0.45 V, 2.5 N → 1.0 V, 10 N → 2.5 V,
+    # 100 N → 4.55 V
     for f, v in ((1.0, 0.4545), (2.5, 1.0), (10.0, 2.5), (100.0, 4.545)):
         assert abs(divider_volts(f) - v) < 0.001
     f = np.logspace(-3, 3, 200)
@@ -290,3 +291,22 @@ def test_controller_runs_unchanged_on_the_bench_and_the_reflex_limits_grip():
         assert b.warnings() == {}
     assert forces["standard"] > 50.0
     assert 1.0 < forces["tactile"] < 0.5 * forces["standard"]
+
+
+def test_trial_video_from_state_snapshots(tmp_path):
+    from myotact.bench.video import StateRecorder, render_states, write_gif
+    b = Bench(quiet(), seed=0)
+    rec = StateRecorder(b, fps=20)
+    hold(b, 0.2, motor=1.0, on_tick=lambda bb: rec.tick())
+    assert len(rec.states) == 5                 # at 1, 50, 100, 150, 200 ms
+    q_end = b.data.qpos.copy()
+    try:
+        frames = render_states(b, rec.states, width=96, height=72)
+    except Exception as exc:                      # no GL at all on this machine
+        pytest.skip(f"offscreen rendering unavailable: {exc}")
+    np.testing.assert_array_equal(b.data.qpos, q_end)       # the bench is left as it was
+    assert len(frames) == 5 and frames[0].shape == (72, 96, 3)
+    assert not np.array_equal(frames[0], frames[-1])         # the hand closed meanwhile
+    out = write_gif(frames, tmp_path / "trial.gif", fps=20)
+    assert out.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    b.close()

@@ -274,3 +274,46 @@ def test_hand_cannot_be_pushed_open_at_zero_command(assert_healthy):
     hold(b, 0.3)
     assert abs(d.qpos[m.jnt_qposadr[m.joint("finger_hinge").id]] - q0) < 0.005
     assert_healthy(b)
+
+
+def test_clumsy_random_moves_stay_physical(assert_healthy):
+    """Seeded random, smooth wrist moves around the start bin (into the plate and bins, with
+    random motor commands): no MuJoCo warning, finite state, the object never leaves the scene."""
+    rng = np.random.default_rng(7)
+    b = Bench(Config.default(), seed=1)
+    g = b.geometry
+    for _ in range(12):
+        target = g.grasp_pos + rng.normal(0.0, 0.04, 3)
+        target[2] = max(target[2], g.plate_top_z - 0.03)
+        yaw = rng.normal(0.0, 0.3)
+        quat = (math.cos(math.pi / 4 + yaw / 2), 0.0, 0.0, math.sin(math.pi / 4 + yaw / 2))
+        move_wrist(b, target, speed_m_s=rng.uniform(0.05, 0.4), quat=quat,
+                   motor=float(rng.uniform(-1, 1)))
+        hold(b, 0.1, motor=float(rng.uniform(-1, 1)))
+        assert b.warnings() == {}
+    pos = b.truth().object_pos
+    assert abs(pos[0]) < 0.5 and abs(pos[1]) < 0.5 and pos[2] > g.table_top_z - 0.01
+    assert_healthy(b)
+
+
+def test_strip_senses_a_bin_wall_on_the_back_of_the_finger(assert_healthy):
+    """Any contact reads: sweeping the open hand sideways into the start bin's outer wall (just
+    below its rim) touches the wall with the back of the finger."""
+    cfg = quiet()
+    b = Bench(cfg, seed=0)
+    g = b.geometry
+    rim = g.start_bin_centre[2] + g.start_bin_size[2]
+    wall_x = g.start_bin_centre[0] + g.start_bin_size[0] / 2
+    start = np.array([wall_x + 0.08, -0.125, rim - 0.005])
+    move_wrist(b, start + [0, 0, 0.06], speed_m_s=0.3, quat=g.hand_quat)
+    move_wrist(b, start, speed_m_s=0.1, quat=g.hand_quat)
+    assert b.sensor_volts()[1] == 0.0
+    move_wrist(b, start - [0.06, 0, 0], speed_m_s=0.03, quat=g.hand_quat)
+    contacts = [c for c in b.contacts() if c.side]
+    assert contacts and {c.other_geom for c in contacts} == {"start_bin_wall_px"}
+    assert all(c.side.name == "DORSAL" for c in contacts)
+    side, x_read = _decode(b.sensor_volts()[1], cfg)
+    f = np.array([c.normal_force_n for c in contacts])
+    assert side == "dorsal"
+    assert abs(x_read - float(np.array([c.x for c in contacts]) @ f / f.sum())) < 0.05
+    assert_healthy(b)
