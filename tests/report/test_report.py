@@ -45,7 +45,10 @@ def test_report_is_self_contained(built_study):
 def test_every_figure_is_a_sensible_png_embedded_in_the_html(built_study):
     root, html_path = built_study
     html = _html(html_path)
-    for name in FIGURE_NAMES.values():
+    names = list(FIGURE_NAMES.values())
+    if "offscreen rendering is not possible here" in html:   # a machine without EGL/OSMesa
+        names.remove(FIGURE_NAMES["scene"])
+    for name in names:
         png = root / "figures" / name
         assert png.is_file(), name
         with Image.open(png) as im:
@@ -266,16 +269,36 @@ def test_not_a_study_folder(tmp_path):
         build_report(tmp_path / "empty")
 
 
-def test_not_computable_entry_is_shown_with_its_reason(tables_only):
+@pytest.mark.parametrize("entry", [
+    # the form myotact.stats writes for a test it could not compute
+    {"n": 3, "not_computable": True,
+     "reason": "group tactile has fewer than two participants with look_away"},
+    {"n": 3, "not_computable": "group tactile has fewer than two participants with look_away"},
+])
+def test_not_computable_entry_is_shown_with_its_reason(tables_only, entry):
     study = tables_only
     stats = json.loads((study / "stats.json").read_text())
-    # the form myotact.stats writes for a test it could not compute
-    stats["levene"]["look_away"] = {"n": 3, "not_computable": "group tactile has fewer than "
-                                                              "two participants with look_away"}
+    stats["levene"]["look_away"] = entry
     (study / "stats.json").write_text(json.dumps(stats))
     text = _plain(_html(build_report(study)))
     assert "not computable: group tactile has fewer than two participants" in text
     assert "looking away from the visual target between the groups (F(1,12)" not in text
+
+
+def test_whole_sections_not_computable(tables_only):
+    """A study too small for any test (stats.json as myotact.stats writes it for 1 + 1)."""
+    stats = json.loads((tables_only / "stats.json").read_text())
+    why = "needs at least 2 participants per group, has standard 1, tactile 1"
+    for key in ("manova", "np_manova"):
+        stats[key] = {"n": 2, "not_computable": True, "reason": why}
+    for section in ("levene", "welch", "wilcoxon", "lda"):
+        for name in stats[section]:
+            stats[section][name] = {"n": 2, "not_computable": True, "reason": why}
+    (tables_only / "stats.json").write_text(json.dumps(stats))
+    text = _plain(_html(build_report(tables_only)))
+    assert "none of the tests could be computed for this study" in text
+    assert text.count(why) >= 5 + 2 + 2
+    assert T.results_paragraphs(stats) == []          # no sentence about a test not done
 
 
 # --------------------------------------------------------------------------- CLI
@@ -336,3 +359,15 @@ def test_report_of_sessions_written_by_the_study_package(tmp_path):
     row = trials[(trials["participant"] == m.group(1)) & (trials["trial"] == int(m.group(2)))]
     assert float(row["fast_slip_rate"].iloc[0]) > 0
     assert (root / "figures" / FIGURE_NAMES["performance"]).is_file()
+
+
+def test_one_group_only_and_single_participant(tables_only):
+    p = tables_only / "participants.csv"
+    lines = p.read_text().splitlines()
+    p.write_text("\n".join([lines[0]] + [l for l in lines[1:] if ",standard," in l][:1]) + "\n")
+    (tables_only / "stats.json").unlink()
+    html_path = build_report(tables_only)
+    text = _plain(_html(html_path))
+    assert "1 participants (1 standard, 0 tactile)" in text
+    for name in ("performance", "explore"):
+        assert (tables_only / "figures" / FIGURE_NAMES[name]).is_file()
