@@ -179,7 +179,7 @@ class StreamWatcher:
     def poll(self) -> dict[str, Any]:
         for info in self._resolver.results():
             for key, (spec, kind) in self.wanted.items():
-                if key in self.found or info.name() != spec.name:
+                if info.name() != spec.name:
                     continue
                 if info.source_id() != spec.source_id:
                     uid = info.uid()
@@ -188,6 +188,8 @@ class StreamWatcher:
                         self.log.warning("ignoring LSL stream %r (type %r) on host %s: source_id "
                                          "%r is not the configured %r", spec.name, info.type(),
                                          info.hostname(), info.source_id(), spec.source_id)
+                    continue
+                if key in self.found:
                     continue
                 _check_kind(info, spec, kind)
                 self.log.info("LSL stream %r (source_id %r, type %r, %d channels) found on %s",
