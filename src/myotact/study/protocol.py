@@ -14,9 +14,8 @@ For one participant (a :class:`myotact.participants.Participant`):
    closed loop of :func:`myotact.study.trial.run_trial`, recorded and committed one by one.
    The participant counts its own trials (practice included) for its learning.
 
-``run_trial`` has no "with vision" mode (the simulated participants model what practice with
-vision teaches as their :class:`TaskKnowledge`); practice with vision is therefore run as the
-same closed loop, until its successes, and passed ``vision=True`` only if ``run_trial`` accepts it.
+Practice with vision runs the same closed loop with ``run_trial(..., vision=True)``: a visually
+guided reach and placement, the gaze on the hand.
 
 Practice trials are simulated (they count in ``simulated_s``) but not recorded. Every random draw
 comes from the participant's own seed, so a session is the same whichever worker runs it.
@@ -28,11 +27,10 @@ and :mod:`.metrics` makes their metrics missing.
 """
 from __future__ import annotations
 
-import inspect
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 
@@ -78,34 +76,6 @@ def session_rng(participant_seed: int, phase: int, index: int) -> np.random.Gene
     return np.random.default_rng([int(participant_seed) % 2**63, phase, index])
 
 
-def _call_run_trial(run_trial: Callable, participant, bench, controller, *, limit_s: float,
-                    rng, vision: bool, trial_index: int, scorer_geometry) -> Any:
-    """Call the participants engineer's run_trial with the keywords it accepts."""
-    params = inspect.signature(run_trial).parameters
-    kw: dict[str, Any] = {"limit_s": limit_s, "rng": rng}
-    opt = {"vision": vision, "trial_index": trial_index, "geometry": scorer_geometry}
-    for k, v in opt.items():
-        if k in params and v is not None:
-            kw[k] = v
-    return run_trial(participant, bench, controller, **kw)
-
-
-class _DeadSensors:
-    """The bench as seen through failed sensors: pressure and/or contact read 0 V."""
-
-    def __init__(self, bench, pressure: bool, contact: bool):
-        self._bench = bench
-        self._pressure = pressure
-        self._contact = contact
-
-    def sensor_volts(self):
-        p, c = self._bench.sensor_volts()
-        return (0.0 if self._pressure else p, 0.0 if self._contact else c)
-
-    def __getattr__(self, name):
-        return getattr(self._bench, name)
-
-
 def run_session(participant, config: Config, study_seed: int, out_path: str | Path, *,
                 trials: int | None = None, failed: frozenset = frozenset(),
                 on_trial: Callable[[str, int], None] | None = None,
@@ -119,7 +89,7 @@ def run_session(participant, config: Config, study_seed: int, out_path: str | Pa
     from myotact.bench import Bench
     from myotact.control import Controller
     from myotact.study.recording import SessionWriter
-    from myotact.study.scoring import ScoringGeometry
+    from myotact.study.scoring import ScoringGeometry, TrialScorer
     from myotact.study.trial import calibrate_participant, run_trial
 
     wall0 = time.perf_counter()
@@ -141,10 +111,10 @@ def run_session(participant, config: Config, study_seed: int, out_path: str | Pa
     simulated_s += sum(windows)
     cfg = config.replace(calibration=cal.as_config_section())
 
+    if "pressure" in failed or "contact" in failed:   # the bench's own failure injection
+        cfg = cfg.replace(bench={"pressure_failed": "pressure" in failed,
+                                 "contact_failed": "contact" in failed})
     bench = Bench(cfg, seed=pseed % 2**31)
-    world = bench
-    if "pressure" in failed or "contact" in failed:
-        world = _DeadSensors(bench, "pressure" in failed, "contact" in failed)
     geometry = ScoringGeometry.from_bench(bench, cfg)
     controller = Controller(cfg, cond)
     model_xml = bench.model_xml() if hasattr(bench, "model_xml") else None
@@ -152,9 +122,8 @@ def run_session(participant, config: Config, study_seed: int, out_path: str | Pa
     def trial(limit_s: float, rng, vision: bool, index: int):
         nonlocal simulated_s, steps
         controller.reset()
-        res = _call_run_trial(run_trial, participant, world, controller, limit_s=limit_s,
-                              rng=rng, vision=vision, trial_index=index,
-                              scorer_geometry=geometry)
+        res = run_trial(participant, bench, controller, limit_s=limit_s, rng=rng,
+                        scorer=TrialScorer(geometry), vision=vision, trial_index=index)
         simulated_s += float(res.steps) * 0.001
         steps += int(res.steps)
         return res

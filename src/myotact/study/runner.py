@@ -223,36 +223,10 @@ def finish_study(out_dir: str | Path, *, seed: int, workers: int, wall_s: float,
                          "to complete them")
     trials_df, parts_df = study_tables(paths)
     write_tables(out, trials_df, parts_df)
-    notes = []
-    try:
-        from myotact.stats import analyse
-    except ImportError:
-        analyse = None
-        notes.append("stats.json skipped: myotact.stats.analyse is not available in this build")
-    if analyse is not None:
-        try:
-            res = analyse(parts_df, permutations=permutations, seed=seed)
-        except Exception as exc:     # the sessions and tables stand; say what failed
-            notes.append(f"stats.json not written: myotact.stats.analyse failed: {exc}")
-        else:
-            tmp = out / "stats.json.part"
-            tmp.write_text(json.dumps(_json_safe(res.to_dict()), indent=2, allow_nan=False)
-                           + "\n")
-            tmp.replace(out / "stats.json")
-    try:
-        from myotact.report import build_report
-    except ImportError:
-        build_report = None
-        if report:
-            notes.append("report.html skipped: myotact.report.build_report is not available "
-                         "in this build")
-    if build_report is not None and report:
-        try:
-            build_report(out)
-        except Exception as exc:
-            notes.append(f"report.html not built: {exc}; `myotact report {out}` rebuilds it")
-    for note in notes:
-        warnings.warn(note)
+    from myotact.report import build_report
+    from myotact.stats import analyse
+
+    # run.json first, so that the report shows the run's provenance
     run = {"software_version": __version__, "seed": int(seed),
            "participants": int(parts_df.shape[0]),
            "trials": int(trials_df.shape[0] // max(1, parts_df.shape[0])),
@@ -260,4 +234,20 @@ def finish_study(out_dir: str | Path, *, seed: int, workers: int, wall_s: float,
            "simulated_s": float(sum(float(r.meta.get("simulated_s", 0.0)) for r in readers)),
            "steps": int(sum(int(r.meta.get("steps", 0)) for r in readers))}
     (out / "run.json").write_text(json.dumps(run, indent=2) + "\n")
+    notes = []
+    try:
+        res = analyse(parts_df, permutations=permutations, seed=seed)
+    except Exception as exc:     # the sessions and tables stand; say what failed
+        notes.append(f"stats.json not written: myotact.stats.analyse failed: {exc}")
+    else:
+        tmp = out / "stats.json.part"
+        tmp.write_text(json.dumps(_json_safe(res.to_dict()), indent=2, allow_nan=False) + "\n")
+        tmp.replace(out / "stats.json")
+    if report:
+        try:
+            build_report(out)
+        except Exception as exc:
+            notes.append(f"report.html not built: {exc}; `myotact report {out}` rebuilds it")
+    for note in notes:
+        warnings.warn(note)
     return run
