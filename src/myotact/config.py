@@ -293,7 +293,7 @@ class ParticipantsConfig:
                                      "the reach distance", lo=0.0, hi=1.0)
     reach_sd_lateral_deg: float = key(2.5, "deg", "variable sideways error of the reach "
                                       "direction", lo=0.0, hi=45.0)
-    reach_sd_yaw_deg: float = key(8.0, "deg", "variable error of the wrist orientation",
+    reach_sd_yaw_deg: float = key(4.0, "deg", "variable error of the wrist orientation",
                                   lo=0.0, hi=90.0)
     place_sd_m: float = key(0.007, "m", "variable error of the remembered end-bin position",
                             lo=0.0, hi=0.2)

@@ -44,6 +44,7 @@ class PerceptionParams:
     side_window_s: float = 0.35          # integration before deciding palmar/dorsal
     p_side_max: float = 0.95             # asymptotic p(correct), strong and long cue, trained
     reaction_s: float = 0.40             # simple RT at the upper arm under a concurrent task
+    off_hold_s: float = 0.2              # silence that means the vibration stopped (> pulse gap)
     learn_r0: float = 0.55               # learning curve r(trial) = r∞ − (r∞ − r0)·e^(−trial/τ)
     learn_rinf: float = 0.92
     learn_tau_trials: float = 15.0
@@ -93,6 +94,7 @@ class TactorPerception:
         self._side_decided = False
         self._sweep_need = 1.0
         self._last_x_t = 0.0
+        self._last_felt_t = -1.0
 
     def set_trial(self, trial: int) -> None:
         self.trial = trial
@@ -127,9 +129,13 @@ class TactorPerception:
             self._mod_max = max(self._mod_max, env_max)
             self._mod_min = min(self._mod_min, env_min)
             self._amp_peak = 0.9 * self._amp_peak + 0.1 * amp
-        elif self._raw_on:
+        elif self._raw_on and t - self._last_felt_t >= p.off_hold_s:
+            # the gaps of a pulsing vibration are not its end: it has stopped once nothing has
+            # been felt for longer than a pulse gap
             self._raw_on = False
             ev = ("off", t, 0.0)
+        if felt:
+            self._last_felt_t = t
         if ev is not None:
             self._delay.append((t + p.reaction_s, ev))
         if self._raw_on and not self._side_decided and t - self._raw_onset >= p.side_window_s:
