@@ -106,6 +106,7 @@ class Phase(IntEnum):
     WAIT = 10
     REZERO = 11
     DONE = 12
+    PROBE = 13
 
 
 @dataclass(frozen=True)
@@ -137,6 +138,7 @@ class PolicyParams:
     search_step_m: float = 0.015         # lateral step of the search pattern
     search_max: int = 30
     x_tolerance: float = 0.25            # |x̂ − x_good| accepted as a good grasp (tactile)
+    probe_touches: int = 2               # re-touches to confirm a felt contact before closing
     max_adjust: int = 2                  # re-grasps after a felt poor location, per attempt
     grasp_confidence: float = 0.75       # standard: closing-travel fraction read as "holding"
     travel_noise: float = 0.2            # noise of the travel estimated from the motor sound
@@ -206,6 +208,9 @@ class Policy:
         self._last_intent_t = -1.0
         self._rezero_leg = 0
         self._quiet = 0.0
+        self._probes = 0
+        self._probe_back = False
+        self._probe_from = self._target.copy()
         self._new_belief(first=True)
 
     # -- beliefs ----------------------------------------------------------------------------
@@ -277,6 +282,7 @@ class Policy:
 
     def _start_attempt(self, t: float) -> None:
         """Reach to the pre-grasp point of the current search position."""
+        self._probes = 0
         g = self._approach_goal()
         pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, 0.01])
         if np.linalg.norm(pre[:2] - self._target[:2]) > 0.08:
@@ -364,6 +370,13 @@ class Policy:
                 # back of the fingers on the object: it is beyond the fingers
                 self._shift_next(0.03 * self._finger_sign(), 0.0)
                 self._failed(t)
+            elif p.tactile and felt and tp.side == 1 and self._probes < p.probe_touches:
+                # haptic exploration: back off a little and touch again to confirm where it is
+                self._probes += 1
+                self._stop_here(pr)
+                self._probe_from = self._target.copy()
+                self._move(t, self._target - 0.012 * self._a, p.approach_speed_m_s)
+                self._enter(Phase.PROBE, t)
             elif p.tactile and felt and tp.side == 1:
                 # the object touches the palmar side: stop and close here
                 self._stop_here(pr)
@@ -373,6 +386,19 @@ class Policy:
                 self._stop_here(pr, back=0.005)
                 self._begin_close(t)
             elif done:
+                self._begin_close(t)
+        elif ph == Phase.PROBE:
+            if done and not self._probe_back:
+                # pause off the object until the vibration is felt to stop, then touch again
+                if not felt:
+                    self._probe_back = True
+                    self._move(t, self._probe_from + 0.004 * self._a, p.approach_speed_m_s)
+            elif self._probe_back and (done or (felt and tp.side == 1)):
+                self._probe_back = False
+                self._stop_here(pr)
+                self._begin_close(t)
+            elif t - self.t_phase > 3.0:
+                self._probe_back = False
                 self._begin_close(t)
         elif ph == Phase.CLOSE:
             s_f = p.close_s

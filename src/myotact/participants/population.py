@@ -107,6 +107,7 @@ class Population:
             close_hold_s=float(c.close_hold_s * math.exp(rng.normal(0.0, 0.4))),
             command_cv=c.command_cv,
             search_step_m=0.015 * math.sqrt(skill),
+            probe_touches=int(rng.integers(0, 4)),
             look_away_rate_hz=look_q / ((1.0 - look_q) * glance),
             glance_mean_s=glance,
             rezero_travel_s=c.rezero_travel_s,

@@ -291,7 +291,8 @@ def _exploration_s(phases, period_s: float) -> float:
     """Time the participant spent reaching, approaching, closing and backing off (searching for
     a grasp), s."""
     from myotact.participants.policy import Phase
-    explore = {int(Phase.REACH), int(Phase.APPROACH), int(Phase.CLOSE), int(Phase.BACKOFF)}
+    explore = {int(Phase.REACH), int(Phase.APPROACH), int(Phase.CLOSE), int(Phase.BACKOFF),
+               int(Phase.PROBE)}
     return float(sum(period_s for _, ph in phases if ph in explore))
 
 
