@@ -25,6 +25,7 @@ FAST_SLIP_COLOR = "#c0392b"
 SLOW_SLIP_COLOR = "#8e44ad"
 PALMAR_COLOR = "#2e86c1"
 DORSAL_COLOR = "#d35400"
+_LEGEND_BOX = {"frameon": True, "framealpha": 0.9, "edgecolor": "none", "facecolor": "white"}
 _RC = {"font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsize": 8,
        "xtick.labelsize": 8, "ytick.labelsize": 8}
 
@@ -68,6 +69,7 @@ class TraceData:
     d_label: str = "displacement D from the end bin"
     h_label: str = "height H above the force plate"
     title: str = ""
+    excerpt_s: tuple[float, float] | None = None   # (start, end) when only part is shown
 
 
 def _plot_waveform(ax, t: np.ndarray, y: np.ndarray, color: str, bins: int = 2400) -> None:
@@ -113,7 +115,7 @@ def traces_figure(d: TraceData) -> Figure:
                             label="$u_o$ (open)")
                 ax.set_ylabel("command\n$u$ (0–1)")
                 ax.set_ylim(-0.05, 1.1)
-                ax.legend(loc="upper left", ncols=2, frameon=False)
+                ax.legend(loc="upper left", ncols=2, **_LEGEND_BOX)
             elif row == "a":
                 ax.plot(d.t, d.aperture_mm, color="#117a65", lw=1.0)
                 ax.set_ylabel("aperture\n$a$ (mm)")
@@ -131,7 +133,7 @@ def traces_figure(d: TraceData) -> Figure:
                         ax.plot(times, ys + 0.08 * max(np.nanmax(d.pressure_v), 0.1), marker,
                                 color=colour, ms=6, ls="none", label=label)
                 if len(d.fast_slip_s) or len(d.slow_slip_s):
-                    ax.legend(loc="upper left", frameon=False)
+                    ax.legend(loc="upper left", **_LEGEND_BOX)
                 ax.set_ylabel("pressure\n$p$ (V)")
             elif row == "x":
                 side = d.contact_side if d.contact_side is not None else \
@@ -143,7 +145,7 @@ def traces_figure(d: TraceData) -> Figure:
                         ax.plot(d.t, y, color=colour, lw=1.4, label=label)
                 ax.set_ylim(-0.05, 1.08)
                 ax.set_ylabel("contact\n$x$ (0–1)")
-                ax.legend(loc="upper left", ncols=2, frameon=False)
+                ax.legend(loc="upper left", ncols=2, **_LEGEND_BOX)
             elif row == "I":
                 _plot_waveform(ax, d.current_t, d.current_a, color="#922b21")
                 ax.set_ylabel("tactor\n$I$ (A)")
@@ -161,7 +163,7 @@ def traces_figure(d: TraceData) -> Figure:
                 ax.set_ylabel("object\n(cm)")
                 ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncols=2, frameon=False,
                           borderaxespad=0.1)
-        axes[-1].set_xlabel("time from trial start (s)")
+        axes[-1].set_xlabel("time from trial start (s)" + (" — excerpt" if d.excerpt_s else ""))
         span = float(d.t[-1] - d.t[0])
         axes[-1].set_xlim(d.t[0], d.t[-1] + 0.015 * span)  # room for the success line
         handles = [Line2D([], [], color="black", ls=":", label="success")] \
@@ -262,7 +264,8 @@ def performance_figure(participants: pd.DataFrame, stats: dict | None,
                                   _group_stats(stats, metric))
         axes[1].set_ylim(-0.03, 1.05)
         axes[1].set_yticks([0, 1 / 3, 2 / 3, 1], ["0.00", "0.33", "0.67", "1.00"])
-        axes[2].set_ylim(bottom=0)
+        top = axes[2].get_ylim()[1]
+        axes[2].set_ylim(-0.03 * top, top)   # points at 0 s (failures) fully visible
         ax = axes[3]
         for cond in ("standard", "tactile"):
             sub = participants[participants["condition"] == cond]
@@ -273,14 +276,15 @@ def performance_figure(participants: pd.DataFrame, stats: dict | None,
                        linewidth=0.4, label=f"{st['label']} (n = {int(ok.sum())})")
         boundary = _lda_boundary(participants, stats)
         if boundary is not None:
-            xs = np.linspace(0, time_limit_s / 2, 50)
+            xs = np.linspace(0, time_limit_s, 61)
             ys = boundary(xs)
             ax.plot(xs, ys, color="#555555", ls="--", lw=0.9, label="LDA boundary")
         ax.set_xlabel("time remaining (s)")
         ax.set_ylabel("score")
         ax.set_ylim(-0.03, 1.05)
         tr = participants["time_remaining"].to_numpy(float)
-        ax.set_xlim(0, max(5.0, float(np.nanmax(tr, initial=0)) * 1.1))
+        right = max(5.0, float(np.nanmax(tr, initial=0)) * 1.1)
+        ax.set_xlim(-0.03 * right, right)
         ax.set_title("(d) Score vs time remaining", loc="left")
         ax.legend(loc="lower right", frameon=False)
         _tidy(ax)
