@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from myotact.signals import TICK_S, CommandFrame, SensorFrame
+from myotact.signals import TICK_S
 
 __all__ = ["TrialResult", "run_trial", "task_knowledge", "RECORDED_SIGNALS"]
 
@@ -66,25 +66,10 @@ class TrialResult:
 
 
 def scoring_geometry(bench, config=None):
-    """The study's :class:`ScoringGeometry` of this bench's scene (the bench's own
-    ``scoring_geometry()`` when it has one, else from ``bench.geometry``: bins on the force
-    plate, inner sizes = outer − walls)."""
+    """The study's :class:`ScoringGeometry` of this bench's scene, with the ``[study]``
+    tolerances of ``config`` (bins on the force plate, inner sizes = outer − walls)."""
     from myotact.study.scoring import ScoringGeometry
-    if callable(getattr(bench, "scoring_geometry", None)):
-        return ScoringGeometry.from_bench(bench, getattr(config, "study", None))
-    g = bench.geometry
-    w = float(g.bin_wall_m)
-    sb, eb = np.asarray(g.start_bin_size, float), np.asarray(g.end_bin_size, float)
-    geo = ScoringGeometry(
-        table_z_m=float(g.plate_top_z),
-        start_center_m=tuple(map(float, g.start_bin_centre[:2])),
-        start_inner_m=(sb[0] - 2 * w, sb[1] - 2 * w, sb[2] - w),
-        start_floor_z_m=float(g.start_bin_centre[2]) + w,
-        end_center_m=tuple(map(float, g.end_bin_centre[:2])),
-        end_inner_m=(eb[0] - 2 * w, eb[1] - 2 * w, eb[2] - w),
-        end_floor_z_m=float(g.end_bin_centre[2]) + w,
-        object_length_m=float(g.object_length_m), object_radius_m=float(g.object_diameter_m) / 2)
-    return geo.with_tolerances(config) if config is not None else geo
+    return ScoringGeometry.from_bench(bench, getattr(config, "study", None))
 
 
 def task_knowledge(bench):
@@ -153,7 +138,7 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
     """
     from myotact.control import EnvelopeFilter, TactorSynth
     from myotact.devices.bench import BenchDevice
-    from myotact.study.scoring import ScoringGeometry, TrialScorer
+    from myotact.study.scoring import TrialScorer
 
     if not (limit_s > 0 and math.isfinite(limit_s)):
         raise ValueError(f"limit_s = {limit_s!r}: expected a positive number of seconds")
