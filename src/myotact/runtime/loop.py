@@ -165,6 +165,7 @@ class Runtime:
             self.log.info("trial_stop: no trial is running")
             return
         self._trial = None
+        trial_index = trial.index
         self.dev.push_zero()                        # the hand stops while the trial is written
         self.dev.push_marker(f"trial_stop {trial.index}")
         summary = self.timing.summary(self._trial_timing_start,
@@ -185,7 +186,9 @@ class Runtime:
                            self.timing.arrays(self._trial_timing_start).items() if k != "fault"})
             write_runtime_extras(self.writer.path, trial.index, extras)
             self._paused = True
-        self._written.append(trial.index)
+        del trial
+        gc.collect()          # the automatic collector is off during the run: collect here,
+        self._written.append(trial_index)   # in the pause while the hand is held at zero
 
     def start_rezero(self) -> None:
         if self._rezero is not None:
@@ -251,21 +254,28 @@ class Runtime:
                              wait_s)
         return now - 0.25 * self.dt
 
-    def _prepare_process(self) -> None:
-        """No cyclic-GC pauses over the objects of the setup.
+    def _prepare_process(self) -> bool:
+        """No cyclic-GC pauses while the loop runs: the setup's objects are frozen and the
+        automatic collector is off until the run ends (the tick allocates no reference cycles,
+        so reference counting frees everything it makes; a full collection over a trial's
+        buffered rows took ~10–20 ms, i.e. a burst of late ticks). Returns whether the
+        collector was on, to restore it.
 
         (Real-time priority is the caller's choice — ``myotact run`` applies
         ``[runtime] realtime_priority`` with :func:`set_realtime_priority` before opening the
         inlets, so that liblsl's receiver threads inherit it.)"""
+        was_enabled = gc.isenabled()
         gc.collect()
         gc.freeze()
+        gc.disable()
+        return was_enabled
 
     def run(self, duration_s: float | None = None) -> RunResult:
         """Run until ``duration_s`` (None: until a quit command or Ctrl-C)."""
         clock = self.clock
         dt = self.dt
         stopped_by = "duration"
-        self._prepare_process()
+        gc_was_enabled = self._prepare_process()
         self.dev.push_zero()
         t0 = self._align()
         self.t0 = t0
@@ -305,6 +315,8 @@ class Runtime:
                 if self._trial is not None:
                     self.stop_trial(completed=False)
             finally:
+                if gc_was_enabled:
+                    gc.enable()
                 summary = self.timing.summary()
                 self.log.info("run ended (%s): %s", stopped_by, summary.line())
                 if self.writer is not None:

@@ -20,6 +20,7 @@ start. ``OUT.npz`` holds what was pushed (``in_ts`` and the values) and what cam
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 import threading
@@ -182,6 +183,11 @@ def main(argv: list[str] | None = None) -> int:
             break
     in_ts = np.full(total, np.nan)
     ci = 0
+    # a measuring process must not pause: the receivers' growing lists would make the cyclic
+    # collector's full passes take tens of ms (seen as a 20 ms stall at ~21.7 s of every run)
+    gc.collect()
+    gc.freeze()
+    gc.disable()
     for i in range(total):
         deadline = t0 + (lead + i) * 0.001
         rem = deadline - clock()

@@ -1,6 +1,7 @@
 """Recording of `myotact run`: one trial at a time, in the HDF5 layout of SYSTEM.md §9.
 
-Per tick of a running trial one row is kept in memory (preallocated, grown by doubling). When the
+Per tick of a running trial one row is kept in memory (in preallocated blocks: growing never copies,
+so a long trial costs the loop no pause). When the
 trial stops the rows are written with :class:`myotact.study.recording.SessionWriter` (signals of
 §2 under ``/trials/NNN``, timing statistics as ``timing_*`` attributes there) and the per-tick
 runtime extras that are not signals of §2 (LSL timestamp of each motor sample, answer time, wake
@@ -36,24 +37,33 @@ class TrialBuffer:
 
     columns = _COLUMNS
 
-    def __init__(self, index: int, start_tick: int, start_time: float,
-                 capacity: int = 16384) -> None:
+    #: rows per block (≈ 4 s at 1 kHz). A new block is allocated when one is full; the rows
+    #: already kept are never copied (doubling a buffer of ~30 000 rows paused the loop ~15 ms).
+    BLOCK_ROWS = 4096
+
+    def __init__(self, index: int, start_tick: int, start_time: float) -> None:
         self.index = index
         self.start_tick = start_tick
         self.start_time = start_time
-        self._rows = np.empty((capacity, len(_COLUMNS)))
+        self._blocks: list[np.ndarray] = []
+        self._block = np.empty((0, len(_COLUMNS)))
+        self._i = 0                                   # next row in the current block
         self.n = 0
 
     def append(self, row: tuple) -> None:
-        if self.n == self._rows.shape[0]:
-            bigger = np.empty((self._rows.shape[0] * 2, len(_COLUMNS)))
-            bigger[:self.n] = self._rows[:self.n]
-            self._rows = bigger
-        self._rows[self.n] = row
+        if self._i == self._block.shape[0]:
+            self._block = np.empty((self.BLOCK_ROWS, len(_COLUMNS)))
+            self._blocks.append(self._block)
+            self._i = 0
+        self._block[self._i] = row
+        self._i += 1
         self.n += 1
 
     def column(self, name: str) -> np.ndarray:
-        return self._rows[:self.n, _INDEX[name]].copy()
+        j = _INDEX[name]
+        if not self._blocks:
+            return np.empty(0)
+        return np.concatenate([b[:, j] for b in self._blocks])[:self.n]
 
     def signals(self) -> dict[str, np.ndarray]:
         out = {}
