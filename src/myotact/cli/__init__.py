@@ -34,18 +34,8 @@ class _LazyGroup(click.Group):
     def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
         if name not in _COMMANDS:
             return None
-        module, attr, help_text = _COMMANDS[name]
-        try:
-            return getattr(importlib.import_module(module), attr)
-        except ModuleNotFoundError as exc:
-            if exc.name != module:
-                raise
-
-            @click.command(name=name, help=help_text + " (not available in this build)")
-            def _missing() -> None:
-                raise click.ClickException(f"'myotact {name}' is not available in this build")
-
-            return _missing
+        module, attr, _help = _COMMANDS[name]
+        return getattr(importlib.import_module(module), attr)
 
 
 @click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
