@@ -367,8 +367,6 @@ class StudyConfig:
                                   lo=0.0, hi=36000.0)
     practice_blind_successes: int = key(2, "1", "practice without vision ends early after this "
                                         "many successes", lo=0, hi=100)
-    calibration_window_s: float = key(5.0, "s", "each of the rest, flexion-MVC and extension-MVC "
-                                      "recordings of the calibration", lo=0.1, hi=60.0)
     workers: int = key(0, "1", "worker processes of `myotact study`; 0 = all cores", lo=0, hi=1024)
     # scoring geometry tolerances (docs/study.md, "Scoring")
     lift_margin_m: float = key(0.005, "m", "1/3: the object's lowest point must be this far above "

@@ -24,12 +24,11 @@ needs_sim = pytest.mark.skipif(not READY, reason="bench/participants/run_trial n
 
 SRC = str(Path(__file__).resolve().parents[2] / "src")
 # A tiny study: 3 s trials, no practice (the protocol's phases are tested by their keys).
-TINY = {"limit_s": 3.0, "practice_vision_successes": 0, "practice_blind_s": 0.0,
-        "calibration_window_s": 2.0}
+TINY = {"limit_s": 3.0, "practice_vision_successes": 0, "practice_blind_s": 0.0}
 
 
 def tiny_config(tmp_path):
-    cfg = Config.default().replace(study=TINY)
+    cfg = Config.default().replace(study=TINY, calibration={"window_s": 2.0})
     path = tmp_path / "tiny.toml"
     path.write_text(cfg.to_toml())
     return cfg, path
@@ -120,7 +119,8 @@ def test_session_protocol_phases_and_failed_sensors(tmp_path):
     from myotact.study.recording import SessionReader
     cfg = Config.default().replace(study={**TINY, "practice_vision_successes": 1,
                                           "practice_vision_max_s": 1.5,
-                                          "practice_blind_s": 2.5})
+                                          "practice_blind_s": 2.5},
+                               calibration={"window_s": 2.0})
     part = Participant(draw_cohort(2, 0, cfg)[0].params)
     s = run_session(part, cfg, 0, tmp_path / "P01.h5", trials=2, failed=frozenset({"pressure"}))
     r = SessionReader(tmp_path / "P01.h5")

@@ -12,18 +12,17 @@ import click
 
 from myotact import __version__
 
-# name -> (module, function, one-line help)
-_COMMANDS: dict[str, tuple[str, str, str]] = {
-    "study": ("myotact.cli.study", "study", "Run the simulated study and its report (main job)."),
-    "stats": ("myotact.cli.stats", "stats", "The paper's statistics of a participants.csv as JSON."),
-    "replay": ("myotact.cli.replay", "replay", "Run the controller offline on recorded signals."),
-    "config": ("myotact.cli.config", "config", "Print the default config as commented TOML."),
-    "report": ("myotact.cli.report", "report", "(Re)build the report of a study folder."),
-    "run": ("myotact.cli.run", "run", "The real-time runtime over LSL."),
-    "serve-bench": ("myotact.cli.serve_bench", "serve_bench", "Serve the bench as a live LSL device."),
-    "calibrate": ("myotact.cli.calibrate", "calibrate", "Calibrate sEMG with a person over LSL."),
-    "suggest-reflex": ("myotact.cli.suggest", "suggest_reflex",
-                       "Suggest reflex thresholds from a recording."),
+# name -> (module, function); each command's help is its own docstring
+_COMMANDS: dict[str, tuple[str, str]] = {
+    "study": ("myotact.cli.study", "study"),
+    "stats": ("myotact.cli.stats", "stats"),
+    "replay": ("myotact.cli.replay", "replay"),
+    "config": ("myotact.cli.config", "config"),
+    "report": ("myotact.cli.report", "report"),
+    "run": ("myotact.cli.run", "run"),
+    "serve-bench": ("myotact.cli.serve_bench", "serve_bench"),
+    "calibrate": ("myotact.cli.calibrate", "calibrate"),
+    "suggest-reflex": ("myotact.cli.suggest", "suggest_reflex"),
 }
 
 
@@ -34,7 +33,7 @@ class _LazyGroup(click.Group):
     def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
         if name not in _COMMANDS:
             return None
-        module, attr, _help = _COMMANDS[name]
+        module, attr = _COMMANDS[name]
         return getattr(importlib.import_module(module), attr)
 
 

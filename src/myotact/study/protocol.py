@@ -104,7 +104,7 @@ def run_session(participant, config: Config, study_seed: int, out_path: str | Pa
     #    procedure around myotact.control.calibrate: electrodes re-placed after a failure)
     windows = _count_calibration(participant)
     try:
-        cal = calibrate_participant(participant, config, sc.calibration_window_s)
+        cal = calibrate_participant(participant, config)
     finally:
         del participant.calibration_windows           # the class's method again
     attempts = len(windows)

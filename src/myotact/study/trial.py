@@ -108,8 +108,7 @@ def calibrate_participant(participant, config, window_s: float | None = None,
     electrodes and repeat, up to ``max_attempts`` times; then it is raised.
     """
     from myotact.control import CalibrationError, calibrate
-    w = window_s if window_s is not None else float(
-        getattr(getattr(config, "study", None), "calibration_window_s", 5.0))
+    w = window_s if window_s is not None else config.calibration.window_s
     for attempt in range(max_attempts):
         rest, flex, ext = participant.calibration_windows(w)
         try:
