@@ -137,9 +137,10 @@ class PolicyParams:
     # exploration strategy
     search_step_m: float = 0.015         # lateral step of the search pattern
     search_max: int = 30
-    x_tolerance: float = 0.25            # |x̂ − x_good| accepted as a good grasp (tactile)
+    x_tolerance: float = 0.4             # x̂ this far below x_good: too deep, grasp shallower
+    x_deeper: float = 0.10               # x̂ this far above x_good: on the fingertips, go deeper
     probe_touches: int = 2               # re-touches to confirm a felt contact before closing
-    max_adjust: int = 2                  # re-grasps after a felt poor location, per attempt
+    max_adjust: int = 3                  # re-grasps after a felt poor location, per attempt
     grasp_confidence: float = 0.75       # standard: closing-travel fraction read as "holding"
     travel_noise: float = 0.2            # noise of the travel estimated from the motor sound
     wait_s: float = 2.0                  # after release, wait for the experimenter
@@ -211,11 +212,17 @@ class Policy:
         self._probes = 0
         self._probe_back = False
         self._probe_from = self._target.copy()
+        self._release_pos = np.asarray(know.place_pos, float)
+        self._at_release = False
+        #: what the participant decided and why, as (t, event, detail): for diagnosis
+        self.events: list = []
         self._new_belief(first=True)
 
     # -- beliefs ----------------------------------------------------------------------------
-    def _new_belief(self, first: bool = False) -> None:
-        """Draw where the object is believed to be (memory-guided reach with error)."""
+    def _new_belief(self, first: bool = False, at=None) -> None:
+        """Draw where the object is believed to be (memory-guided reach with error); ``at``:
+        the wrist position where the participant let go of it (a re-grasp there, remembered by
+        proprioception with its ~1 cm error, not the reach's)."""
         p, k = self.p, self.k
         a = np.asarray(k.approach_dir, float)
         n = np.array([-a[1], a[0], 0.0])
@@ -230,6 +237,10 @@ class Policy:
         u3 = np.array([u[0], u[1], 0.0])
         v3 = np.array([-u[1], u[0], 0.0])
         self.belief = np.asarray(k.grasp_pos, float) + along * u3 + side * v3 + up * np.array([0, 0, 1.0])
+        self._at_release = at is not None
+        if at is not None:
+            self.belief = np.asarray(at, float) + e * self.rng.normal(0.0, 0.006, 3) * np.array(
+                [1.0, 1.0, 0.5])
         self._yaw = e * math.radians(self.rng.normal(0.0, p.sd_yaw_deg))
         self._grasp_quat = _quat_yaw(np.asarray(k.grasp_quat, float), self._yaw)
         self._a = a
@@ -241,13 +252,19 @@ class Policy:
         self.place_belief = np.asarray(k.place_pos, float) + self._place_err
 
     def _search_pattern(self) -> list:
-        """Lateral and along-approach offsets tried in turn when nothing is found."""
+        """Offsets (lateral, along the approach) tried in turn when nothing is found.
+
+        Deeper first: a memory-guided reach mostly undershoots (the constant error), and the
+        grasp window along the approach is about 1.5 cm short of to 2 cm past the practised
+        pose, against ±4 cm sideways (the open aperture), so a person who closed on nothing
+        reaches further in before they try sideways.
+        """
         st = self.p.search_step_m
         pat = []
         for ring in range(1, 8):
-            for sgn in (1, -1):
-                pat.append((sgn * ring * st, 0.0))
             pat.append((0.0, ring * st * 0.8))
+            for sgn in (1, -1):
+                pat.append((sgn * ring * st, ring * st * 0.4))
         return pat
 
     # -- motion -----------------------------------------------------------------------------
@@ -348,6 +365,7 @@ class Policy:
         else:
             self._misbehave = max(0.0, self._misbehave - 0.5 * dt)
         if self._misbehave > p.misbehave_s and ph not in (Phase.REZERO, Phase.DONE) and not self._held:
+            self.events.append((t, "re-zero", ph.name))
             self._misbehave = 0.0
             self._after_rezero = ph
             up = self._target + np.array([0.0, 0.0, 0.08])
@@ -368,6 +386,7 @@ class Policy:
         elif ph == Phase.APPROACH:
             if p.tactile and felt and tp.side == 2:
                 # back of the fingers on the object: it is beyond the fingers
+                self.events.append((t, "dorsal touch", "back off"))
                 self._shift_next(0.03 * self._finger_sign(), 0.0)
                 self._failed(t)
             elif p.tactile and felt and tp.side == 1 and self._probes < p.probe_touches:
@@ -414,13 +433,21 @@ class Policy:
                 wait += self._reaction + 0.45
             if self._stall_t >= 0 and t - self._stall_t >= wait:
                 verdict = self._grasp_verdict(tp)
+                self.events.append((t, "verdict", verdict))
                 if verdict == "hold":
                     self._held = True
                     self._load_ref = None
                     # the object moves with the hand: carry it by the remembered
                     # start-bin → end-bin displacement from where it was grasped
-                    self.place_belief = (np.asarray(pr.wrist_pos, float)
-                                         + self._bin_shift + self._place_err)
+                    if self._at_release:
+                        # picked up again where it was let go, beside the end bin: place it
+                        # by the remembered end-bin position (a fresh memory error)
+                        self._place_err = self._err * self.rng.normal(0.0, p.place_sd_m, 3) * \
+                            np.array([1, 1, 0.3])
+                        self.place_belief = np.asarray(k.place_pos, float) + self._place_err
+                    else:
+                        self.place_belief = (np.asarray(pr.wrist_pos, float)
+                                             + self._bin_shift + self._place_err)
                     self._move(t, self._target + np.array([0.0, 0.0, k.lift_m]),
                                p.transport_speed_m_s)
                     self._enter(Phase.LIFT, t)
@@ -437,6 +464,7 @@ class Policy:
                     self._open_then_fail(t)
             elif t - self.t_phase > 4.0:
                 # closed a long time without noticing anything: give up this attempt
+                self.events.append((t, "verdict", "nothing noticed"))
                 self._open_then_fail(t)
         elif ph == Phase.BACKOFF:
             if getattr(self, "_opening_until", -1.0) > t:
@@ -445,6 +473,7 @@ class Policy:
                 self._start_attempt(t)
         elif ph in (Phase.LIFT, Phase.TRANSPORT):
             if self._lost(pr, tp, t):
+                self.events.append((t, "drop felt", ph.name))
                 self._held = False
                 self._after_drop(t)
             elif done and ph == Phase.LIFT:
@@ -469,6 +498,7 @@ class Policy:
                 self._enter(Phase.LOWER, t)
         elif ph == Phase.LOWER:
             if self._lost(pr, tp, t):
+                self.events.append((t, "drop felt", ph.name))
                 self._held = False
                 self._after_drop(t)
             elif self.cues.push_t > self.t_phase or done or t - self.t_phase > 3.0:
@@ -476,6 +506,7 @@ class Policy:
                 if high > 0.015 and self._rim_tries < len(_RIM_PATTERN):
                     # stopped well above the bin's floor: on the rim; lift a little, feel around
                     dx, dy = _RIM_PATTERN[self._rim_tries]
+                    self.events.append((t, "on the rim", f"{high * 100:.1f} cm high"))
                     self._rim_tries += 1
                     self._place_goal = self.place_belief + np.array([dx, dy, 0.0])
                     self._move(t, pr.wrist_pos + np.array([0.0, 0.0, 0.015]), p.approach_speed_m_s)
@@ -483,6 +514,8 @@ class Policy:
                     self._rim_lift = True
                     self._load_ref = None
                 else:
+                    self.events.append((t, "set down", f"{high * 100:.1f} cm high"))
+                    self._release_pos = pr.wrist_pos.copy()
                     self._target = pr.wrist_pos.copy() + np.array([0.0, 0.0, 0.003])
                     self._seg = None
                     self._enter(Phase.OPEN, t)
@@ -498,8 +531,10 @@ class Policy:
         elif ph == Phase.WAIT:
             if t - self.t_phase > p.wait_s:
                 # the experimenter did not end the trial: the object is not in the end bin
+                # it was let go beside the end bin: feel for it there and place it again
+                self.events.append((t, "not ended", "re-grasp where released"))
                 self.boost_until = t + 2.0
-                self._new_belief()
+                self._new_belief(at=self._release_pos)
                 self._start_attempt(t)
         elif ph == Phase.REZERO and self._rezero_leg == 0:
             if done:
@@ -561,7 +596,7 @@ class Policy:
             if tp.side == 2:
                 return "outside"
             if self.n_adjust < self.p.max_adjust and math.isfinite(tp.x_hat):
-                if tp.x_hat > self.k.x_good + self.p.x_tolerance:
+                if tp.x_hat > self.k.x_good + self.p.x_deeper:
                     self.n_adjust += 1
                     return "deeper"
                 if tp.x_hat < self.k.x_good - self.p.x_tolerance:
@@ -610,7 +645,13 @@ class Policy:
         self.n_attempts += 1
         self._opening_until = t + self.p.open_time_s
         self.n_search = 0
-        self._new_belief()
+        if self.phase in (Phase.TRANSPORT, Phase.LOWER):
+            # lost on the way: it fell near where the hand is, feel for it there
+            at = np.asarray(self._target, float).copy()
+            at[2] = float(self.k.grasp_pos[2])
+            self._new_belief(at=at)
+        else:
+            self._new_belief()
         back = self._target + np.array([0.0, 0.0, 0.02])
         self._move(t, back, self.p.approach_speed_m_s * 2.0)
         self._enter(Phase.BACKOFF, t)

@@ -268,6 +268,7 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
         participant=participant.id, milestone_times_s=tuple(res.milestone_times_s),
         extra={"look_away": float(1.0 - gaze[:n].mean()) if n else math.nan,
                "phases": _transitions(phases),
+               "events": list(participant.policy.events),
                "exploration_s": _exploration_s(phases, period * TICK_S)})
 
 

@@ -1,0 +1,103 @@
+"""Why trials end as they do: one line per trial with the participant's decisions and the truth.
+
+    PYTHONPATH=src python benchmarks/participants_diagnose.py [--n 16] [--trials 4] [--seed 0]
+        [--only tactile|standard] [--workers 2] [--events]
+
+Per trial: score, time remaining, attempts, the metrics, the peak thumb-pad force, where the
+object ended (start bin / end bin / plate / off the plate; upright or lying) and, with
+``--events``, the participant's decisions (``TrialResult.extra["events"]``). The cohort, the
+calibration and the seeds are those of ``participants_minstudy.py`` (no practice phase).
+"""
+import argparse
+import math
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+
+def _where(pos, quat, geo):
+    up = 1.0 - 2.0 * (quat[1] ** 2 + quat[2] ** 2)       # z axis of the object, world z component
+    lying = "lying" if abs(up) < 0.7 else "upright"
+    for name in ("start", "end"):
+        c = np.asarray(getattr(geo, f"{name}_bin_centre"), float)
+        if np.all(np.abs(pos[:2] - c[:2]) < 0.025):
+            return f"{name}-bin/{lying}"
+    if abs(pos[2] - geo.start_bin_centre[2]) < 0.1:
+        return f"plate/{lying}"
+    return f"away/{lying}"
+
+
+def run_one(job):
+    seed, i, trials, limit, events = job
+    from myotact.bench import Bench
+    from myotact.config import Config
+    from myotact.control import Controller
+    from myotact.participants import draw_cohort
+    from myotact.study.metrics import trial_metrics
+    from myotact.study.trial import calibrate_participant, run_trial
+    cfg = Config.default()
+    p = draw_cohort(16 if i < 16 else i + 1, seed, cfg)[i]
+    cal = calibrate_participant(p, cfg)
+    c2 = cfg.replace(calibration=cal.as_config_section())
+    bench = Bench(c2, seed=seed * 1000 + i)
+    ctrl = Controller(c2, p.condition)
+    rng = np.random.default_rng([seed, i])
+    pp = p.params.policy
+    head = (f"{p.id} {p.condition:8s} skill {p.params.skill:.2f} bias {pp.bias_along_m * 100:+.1f}/"
+            f"{pp.bias_lateral_m * 100:+.1f} cm close_s {pp.close_s:.2f} probes {pp.probe_touches}")
+    lines = [head]
+    rows = []
+    for k in range(trials):
+        r = run_trial(p, bench, ctrl, limit_s=limit, rng=rng, trial_index=k)
+        m = trial_metrics(r.attrs(), {**r.signals, "t": r.t}, c2)
+        pos, quat = r.signals["object_pos"][-1], r.signals["object_quat"][-1]
+        where = _where(pos, quat, bench.geometry)
+        ev = r.extra.get("events", [])
+        kinds = {}
+        for _, e, d in ev:
+            key = f"{e}:{d}" if e == "verdict" else e
+            kinds[key] = kinds.get(key, 0) + 1
+        summ = " ".join(f"{k}×{v}" for k, v in sorted(kinds.items()))
+        lines.append(f"  t{k} score {r.score:.2f} tr {r.time_remaining:5.1f} att {r.attempts:2d} "
+                     f"expl {m['exploration_rate']:.2f} fs {m['fast_slip_rate']:.3f} "
+                     f"la {m['look_away']:.2f} pmax {r.signals['pressure'].max():.2f} V "
+                     f"end {where:14s} | {summ}")
+        if events:
+            lines.extend(f"      {t:6.2f} {e} {d}" for t, e, d in ev)
+        rows.append(dict(participant=p.id, condition=p.condition, **{
+            k2: m[k2] for k2 in ("score", "time_remaining", "look_away", "exploration_rate",
+                                 "fast_slip_rate")}))
+    return "\n".join(lines), rows
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=16)
+    ap.add_argument("--trials", type=int, default=4)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--limit", type=float, default=60.0)
+    ap.add_argument("--only", choices=("standard", "tactile"))
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--events", action="store_true")
+    a = ap.parse_args()
+    from myotact.config import Config
+    from myotact.participants import draw_cohort
+    cohort = draw_cohort(a.n, a.seed, Config.default())
+    idx = [i for i, p in enumerate(cohort) if a.only in (None, p.condition)]
+    jobs = [(a.seed, i, a.trials, a.limit, a.events) for i in idx]
+    import pandas as pd
+    rows = []
+    with ProcessPoolExecutor(a.workers) as ex:
+        for text, r in ex.map(run_one, jobs):
+            print(text, flush=True)
+            rows.extend(r)
+    df = pd.DataFrame(rows)
+    per = df.groupby(["participant", "condition"]).mean(numeric_only=True).reset_index()
+    for c, g in per.groupby("condition"):
+        se = lambda x: x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else math.nan  # noqa
+        print(c, " ".join(f"{m} {g[m].mean():.3f}±{se(g[m]):.3f}" for m in (
+            "score", "time_remaining", "look_away", "exploration_rate", "fast_slip_rate")))
+
+
+if __name__ == "__main__":
+    main()
