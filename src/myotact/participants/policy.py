@@ -107,6 +107,7 @@ class Phase(IntEnum):
     REZERO = 11
     DONE = 12
     PROBE = 13
+    ADJUST = 14
 
 
 @dataclass(frozen=True)
@@ -137,7 +138,7 @@ class PolicyParams:
     # exploration strategy
     search_step_m: float = 0.015         # lateral step of the search pattern
     search_max: int = 30
-    x_tolerance: float = 0.4             # x̂ this far below x_good: too deep, grasp shallower
+    x_tolerance: float = 0.6             # x̂ this far below x_good: too deep, grasp shallower
     x_deeper: float = 0.10               # x̂ this far above x_good: on the fingertips, go deeper
     probe_touches: int = 2               # re-touches to confirm a felt contact before closing
     max_adjust: int = 3                  # re-grasps after a felt poor location, per attempt
@@ -151,6 +152,7 @@ class PolicyParams:
     # drift
     rezero_travel_s: float = 2.5         # reaching the re-zero position and back costs time
     misbehave_s: float = 0.6             # hand moving without intent this long → re-zero
+    aim_learning_rate: float = 0.3       # fraction of a held grasp's offset learned per trial
     tactile: bool = False
 
 
@@ -177,7 +179,7 @@ class Policy:
 
     def __init__(self, params: PolicyParams, know: TaskKnowledge, rng: np.random.Generator,
                  intent_for_s, cues: CuePerception, reaction_s: float = 0.4,
-                 vision: bool = False):
+                 vision: bool = False, aim_correction=None):
         self.p = params
         self.k = know
         self.rng = rng
@@ -188,6 +190,14 @@ class Policy:
         #: errors are those of visually guided movement (× 0.2) and the gaze is on the hand
         self.vision = bool(vision)
         self._err = 0.2 if self.vision else 1.0
+        #: what the participant has learned in earlier trials about where to aim the reach
+        #: (m, world): added to the practised grasp pose (see Participant.end_trial)
+        self._aim = np.zeros(3) if aim_correction is None else np.asarray(aim_correction, float)
+        #: the first aim of this trial and the wrist position of its last held grasp (with the
+        #: felt-location correction when there is feedback): what the participant learns from
+        self.first_aim = None
+        self.good_grasp = None
+        self._grasp_candidate = None
         self.phase = Phase.START
         self.t_phase = 0.0
         self.n_attempts = 0
@@ -216,6 +226,8 @@ class Policy:
         self._at_release = False
         #: what the participant decided and why, as (t, event, detail): for diagnosis
         self.events: list = []
+        #: every grasp verdict as (t, verdict, wrist position, felt location x̂)
+        self.grasps: list = []
         self._new_belief(first=True)
 
     # -- beliefs ----------------------------------------------------------------------------
@@ -236,7 +248,10 @@ class Policy:
         u = reach[:2] / max(dist, 1e-9)
         u3 = np.array([u[0], u[1], 0.0])
         v3 = np.array([-u[1], u[0], 0.0])
-        self.belief = np.asarray(k.grasp_pos, float) + along * u3 + side * v3 + up * np.array([0, 0, 1.0])
+        aim = np.asarray(k.grasp_pos, float) + self._aim
+        self.belief = aim + along * u3 + side * v3 + up * np.array([0, 0, 1.0])
+        if first:
+            self.first_aim = aim.copy()
         self._at_release = at is not None
         if at is not None:
             self.belief = np.asarray(at, float) + e * self.rng.normal(0.0, 0.006, 3) * np.array(
@@ -262,9 +277,9 @@ class Policy:
         st = self.p.search_step_m
         pat = []
         for ring in range(1, 8):
-            pat.append((0.0, ring * st * 0.8))
+            pat.append((0.0, ring * st))
             for sgn in (1, -1):
-                pat.append((sgn * ring * st, ring * st * 0.4))
+                pat.append((sgn * ring * st, ring * st * 0.5))
         return pat
 
     # -- motion -----------------------------------------------------------------------------
@@ -434,8 +449,16 @@ class Policy:
             if self._stall_t >= 0 and t - self._stall_t >= wait:
                 verdict = self._grasp_verdict(tp)
                 self.events.append((t, "verdict", verdict))
+                self.grasps.append((t, verdict, np.asarray(pr.wrist_pos, float).copy(),
+                                    tp.x_hat if tp is not None else math.nan))
                 if verdict == "hold":
                     self._held = True
+                    if not self._at_release:
+                        g = np.asarray(pr.wrist_pos, float).copy()
+                        if p.tactile and tp is not None and math.isfinite(tp.x_hat):
+                            # the felt location says how much deeper the grasp should have been
+                            g = g + 0.5 * (tp.x_hat - k.x_good) * k.finger_length_m * self._a
+                        self._grasp_candidate = g
                     self._load_ref = None
                     # the object moves with the hand: carry it by the remembered
                     # start-bin → end-bin displacement from where it was grasped
@@ -453,10 +476,14 @@ class Policy:
                     self._enter(Phase.LIFT, t)
                 elif verdict == "deeper" or verdict == "shallower":
                     # felt where the object touches the fingers: adjust and grasp again
-                    sgn = 1.0 if verdict == "deeper" else -1.0
+                    # without letting go of the place: open a little, slide the hand along
+                    # the fingers by the felt offset (half of it when grasping shallower: a
+                    # deep grasp still holds), close again
+                    sgn = 1.0 if verdict == "deeper" else -0.5
                     d = sgn * max(0.01, abs(tp.x_hat - k.x_good) * k.finger_length_m)
-                    self._shift_next(0.0, d, relative=True)
-                    self._open_then_fail(t, count=False)
+                    self._opening_until = t + 0.5 * p.open_time_s
+                    self._move(t + 0.2, self._target + d * self._a, p.approach_speed_m_s)
+                    self._enter(Phase.ADJUST, t)
                 elif verdict == "outside":
                     self._shift_next(0.03 * self._finger_sign(), 0.0, relative=True)
                     self._open_then_fail(t)
@@ -466,6 +493,11 @@ class Policy:
                 # closed a long time without noticing anything: give up this attempt
                 self.events.append((t, "verdict", "nothing noticed"))
                 self._open_then_fail(t)
+        elif ph == Phase.ADJUST:
+            if self._opening_until > t:
+                s_x = p.open_s
+            elif done:
+                self._begin_close(t)
         elif ph == Phase.BACKOFF:
             if getattr(self, "_opening_until", -1.0) > t:
                 s_x = p.open_s
@@ -515,6 +547,9 @@ class Policy:
                     self._load_ref = None
                 else:
                     self.events.append((t, "set down", f"{high * 100:.1f} cm high"))
+                    if self._grasp_candidate is not None and (not p.tactile or felt):
+                        # carried all the way (with feedback: still felt in the hand)
+                        self.good_grasp = self._grasp_candidate
                     self._release_pos = pr.wrist_pos.copy()
                     self._target = pr.wrist_pos.copy() + np.array([0.0, 0.0, 0.003])
                     self._seg = None
@@ -594,6 +629,11 @@ class Policy:
         """What the participant makes of the grasp: hold, deeper, shallower, outside, empty."""
         if self.p.tactile and tp is not None and tp.felt and tp.side:
             if tp.side == 2:
+                # a constant vibration (the back of the fingers) after closing on something:
+                # closing moves the backs of the fingers away from an object, so a person who
+                # heard the hand stall early trusts the sound and takes it as held
+                if self._holding(None):
+                    return "hold"
                 return "outside"
             if self.n_adjust < self.p.max_adjust and math.isfinite(tp.x_hat):
                 if tp.x_hat > self.k.x_good + self.p.x_deeper:
@@ -623,7 +663,9 @@ class Policy:
 
     def _lost(self, pr: Proprioception, tp: TactorPercept | None, t: float) -> bool:
         """Has the object been lost from the hand (as the participant perceives it)?"""
-        if self.p.tactile and tp is not None and not tp.felt and tp.offset_t > self.t_phase - 0.1:
+        if self.p.tactile and tp is not None and not tp.felt and (
+                tp.offset_t > self.t_phase - 0.1 or t - self.t_phase > 0.3):
+            # the vibration stopped, or nothing has vibrated since the lift began: empty hand
             return True
         if self.phase not in (Phase.LIFT, Phase.TRANSPORT):
             return False
@@ -644,14 +686,14 @@ class Policy:
         self.boost_until = t + 2.0
         self.n_attempts += 1
         self._opening_until = t + self.p.open_time_s
-        self.n_search = 0
         if self.phase in (Phase.TRANSPORT, Phase.LOWER):
+            self.n_search = 0
             # lost on the way: it fell near where the hand is, feel for it there
             at = np.asarray(self._target, float).copy()
             at[2] = float(self.k.grasp_pos[2])
             self._new_belief(at=at)
-        else:
-            self._new_belief()
+        # lost while lifting: it fell back where it was grasped; the belief and the search
+        # position that found it stand
         back = self._target + np.array([0.0, 0.0, 0.02])
         self._move(t, back, self.p.approach_speed_m_s * 2.0)
         self._enter(Phase.BACKOFF, t)

@@ -162,6 +162,8 @@ class Participant:
         self._map = None            # learned (offset, lower, upper, mvc_env) per channel
         self.policy: Policy | None = None
         self.tactor: TactorPerception | None = None
+        #: the aim correction learned over trials (m, world; horizontal): see end_trial
+        self.aim_correction = np.zeros(3)
 
     @property
     def tactile(self) -> bool:
@@ -239,11 +241,34 @@ class Participant:
             if self.tactile else None
         cues = CuePerception(p.perception, rng)
         self.policy = Policy(p.policy, knowledge, rng, self.intent_for_s, cues,
-                             reaction_s=p.perception.reaction_s, vision=vision)
+                             reaction_s=p.perception.reaction_s, vision=vision,
+                             aim_correction=self.aim_correction)
+        self._vision = bool(vision)
         self._action = None
 
-    def end_trial(self) -> None:
+    def end_trial(self, success: bool | None = None) -> None:
+        """The trial is over; ``success``: the experimenter ended it (the object was placed).
+
+        The participant learns where to aim the next reach (knowledge of results): the wrist
+        position of the trial's last held grasp minus the trial's first aim, with the rate
+        ``aim_learning_rate``. With feedback the held grasp is known at once, and corrected by
+        the felt contact location; without, only a trial the experimenter ended tells that
+        the grasp was good, and nothing tells how good. Practice with vision teaches no
+        correction (the hand was watched, its reach errors are not the blind ones).
+        """
         self.trials_done += 1
+        pol = self.policy
+        rate = self.params.policy.aim_learning_rate
+        if (pol is None or self._vision or rate <= 0 or pol.good_grasp is None
+                or pol.first_aim is None):
+            return
+        if not (self.tactile or success):
+            return
+        d = np.asarray(pol.good_grasp, float) - np.asarray(pol.first_aim, float)
+        d[2] = 0.0
+        if float(np.linalg.norm(d)) > 0.08:       # not the same object position: ignore
+            return
+        self.aim_correction = self.aim_correction + rate * d
 
     def act(self, proprio: Proprioception, tactor_amp: float, tactor_hz: float,
             env_min: float, env_max: float, trial_over: bool = False) -> Action:

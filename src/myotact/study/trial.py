@@ -235,9 +235,9 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
             score, success = scorer.update(t, sd[io:io + 3], hand_open, sd[io + 3:io + 7])
             if success:
                 break
-    participant.end_trial()
-    n = k
     res = scorer.result
+    participant.end_trial(success=bool(res.success))
+    n = k
     tt = np.arange(n) * TICK_S
     signals = {}
     if record:
@@ -269,6 +269,7 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
         extra={"look_away": float(1.0 - gaze[:n].mean()) if n else math.nan,
                "phases": _transitions(phases),
                "events": list(participant.policy.events),
+               "grasps": list(participant.policy.grasps),
                "exploration_s": _exploration_s(phases, period * TICK_S)})
 
 
@@ -277,7 +278,7 @@ def _exploration_s(phases, period_s: float) -> float:
     a grasp), s."""
     from myotact.participants.policy import Phase
     explore = {int(Phase.REACH), int(Phase.APPROACH), int(Phase.CLOSE), int(Phase.BACKOFF),
-               int(Phase.PROBE)}
+               int(Phase.PROBE), int(Phase.ADJUST)}
     return float(sum(period_s for _, ph in phases if ph in explore))
 
 
