@@ -198,6 +198,7 @@ class Policy:
         self.first_aim = None
         self.good_grasp = None
         self._grasp_candidate = None
+        self._lost_x_hat = math.nan
         self.phase = Phase.START
         self.t_phase = 0.0
         self.n_attempts = 0
@@ -453,6 +454,7 @@ class Policy:
                                     tp.x_hat if tp is not None else math.nan))
                 if verdict == "hold":
                     self._held = True
+                    self._lost_x_hat = tp.x_hat if tp is not None else math.nan
                     if not self._at_release:
                         g = np.asarray(pr.wrist_pos, float).copy()
                         if p.tactile and tp is not None and math.isfinite(tp.x_hat):
@@ -692,8 +694,15 @@ class Policy:
             at = np.asarray(self._target, float).copy()
             at[2] = float(self.k.grasp_pos[2])
             self._new_belief(at=at)
-        # lost while lifting: it fell back where it was grasped; the belief and the search
-        # position that found it stand
+        else:
+            # lost while lifting: it fell back where it was grasped. With feedback the felt
+            # location of the lost grasp says which way to move along the fingers; without,
+            # the participant tries the next position of the search pattern
+            x = self._lost_x_hat
+            if self.p.tactile and math.isfinite(x) and abs(x - self.k.x_good) > 0.1:
+                self._shift_next(0.0, 0.5 * (x - self.k.x_good) * self.k.finger_length_m,
+                                 relative=True)
+            self.n_search += 1
         back = self._target + np.array([0.0, 0.0, 0.02])
         self._move(t, back, self.p.approach_speed_m_s * 2.0)
         self._enter(Phase.BACKOFF, t)
