@@ -141,7 +141,9 @@ class PolicyParams:
     x_tolerance: float = 0.6             # x̂ this far below x_good: too deep, grasp shallower
     x_deeper: float = 0.10               # x̂ this far above x_good: on the fingertips, go deeper
     probe_touches: int = 2               # re-touches to confirm a felt contact before closing
-    feel_fraction: float = 0.5           # with feedback: gentle closing (× close_s) until a touch
+    #: with feedback: close gently (× close_s) until the first vibration and feel where the
+    #: object touches before squeezing; 0 = off (the default: see docs/participants.md)
+    feel_fraction: float = 0.0
     max_adjust: int = 3                  # re-grasps after a felt poor location, per attempt
     grasp_confidence: float = 0.75       # standard: closing-travel fraction read as "holding"
     travel_noise: float = 0.2            # noise of the travel estimated from the motor sound
