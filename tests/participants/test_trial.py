@@ -56,21 +56,23 @@ def test_skilled_participant_completes_a_tactile_trial():
 
 
 @pytest.mark.slow
-def test_feedback_switched_off_on_the_same_seeds():
-    """A reach that lands the fingers 5 cm beside the object: the same participant, the same
-    seeds, with and without the tactor. With it the contact location (dorsal → the object is
-    beyond the fingers; palmar x̂ → deeper/shallower) steers the search and the placement;
-    without it the search is blind. Measured (docs/participants.md): the feedback does not
-    shorten the exploration in this model, it makes it pay off — the score is higher."""
-    score = {"tactile": 0.0, "standard": 0.0}
+def test_feedback_switched_off_explores_longer_on_the_same_seeds():
+    """A participant whose reach undershoots by 4 cm (1.3 SD of the population's constant
+    error): the same person, the same seeds, with and without the tactor. With it, a touch on
+    the fingertips says "deeper" and an empty hand is felt at once, so the exploration ends
+    sooner in a grasp that lifts the object; without it the search is blind. Exploration time
+    = time until the object is first lifted out of the start bin (the limit if never)."""
+    limit = 40.0
     explore = {"tactile": 0.0, "standard": 0.0}
-    for s in range(3):
-        for cond in score:
-            r = run(make(cond, s, **dict(SKILLED, bias_lateral_m=-0.05)), seed=s, limit_s=40.0)
+    score = {"tactile": 0.0, "standard": 0.0}
+    for s in range(4):
+        for cond in explore:
+            r = run(make(cond, s, **dict(SKILLED, bias_along_m=-0.04)), seed=s, limit_s=limit)
+            lift = r.milestone_times_s[0]
+            explore[cond] += lift if np.isfinite(lift) else limit
             score[cond] += r.score
-            explore[cond] += r.extra["exploration_s"]
-    assert score["tactile"] > score["standard"], (score, explore)
-    assert explore["tactile"] > 0 and explore["standard"] > 0
+    assert explore["standard"] > explore["tactile"], (explore, score)
+    assert score["tactile"] > score["standard"], (explore, score)
 
 
 @pytest.mark.slow
