@@ -28,7 +28,7 @@ def _where(pos, quat, geo):
 
 
 def run_one(job):
-    seed, i, trials, limit, events = job
+    seed, i, trials, limit, events, overrides = job
     from myotact.bench import Bench
     from myotact.config import Config
     from myotact.control import Controller
@@ -37,6 +37,10 @@ def run_one(job):
     from myotact.study.trial import calibrate_participant, run_trial
     cfg = Config.default()
     p = draw_cohort(16 if i < 16 else i + 1, seed, cfg)[i]
+    if overrides:
+        import dataclasses
+        p.params = dataclasses.replace(p.params, policy=dataclasses.replace(
+            p.params.policy, **overrides))
     cal = calibrate_participant(p, cfg)
     c2 = cfg.replace(calibration=cal.as_config_section())
     bench = Bench(c2, seed=seed * 1000 + i)
@@ -79,12 +83,19 @@ def main():
     ap.add_argument("--only", choices=("standard", "tactile"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--events", action="store_true")
+    ap.add_argument("--policy", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a PolicyParams field for every participant (repeatable)")
     a = ap.parse_args()
+    overrides = {}
+    for item in a.policy:
+        key, _, val = item.partition("=")
+        overrides[key] = type(getattr(__import__("myotact.participants.policy", fromlist=["x"])
+                                      .PolicyParams(), key))(val)
     from myotact.config import Config
     from myotact.participants import draw_cohort
     cohort = draw_cohort(a.n, a.seed, Config.default())
     idx = [i for i, p in enumerate(cohort) if a.only in (None, p.condition)]
-    jobs = [(a.seed, i, a.trials, a.limit, a.events) for i in idx]
+    jobs = [(a.seed, i, a.trials, a.limit, a.events, overrides) for i in idx]
     import pandas as pd
     rows = []
     with ProcessPoolExecutor(a.workers) as ex:
@@ -93,6 +104,10 @@ def main():
             rows.extend(r)
     df = pd.DataFrame(rows)
     per = df.groupby(["participant", "condition"]).mean(numeric_only=True).reset_index()
+    if per.condition.nunique() == 2:
+        from scipy import stats
+        lev = stats.levene(*(g.score for _, g in per.groupby("condition")), center="median")
+        print(f"Levene (median) on score: F = {lev.statistic:.2f}, p = {lev.pvalue:.4f}")
     for c, g in per.groupby("condition"):
         se = lambda x: x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else math.nan  # noqa
         print(c, " ".join(f"{m} {g[m].mean():.3f}±{se(g[m]):.3f}" for m in (

@@ -141,9 +141,6 @@ class PolicyParams:
     x_tolerance: float = 0.6             # x̂ this far below x_good: too deep, grasp shallower
     x_deeper: float = 0.10               # x̂ this far above x_good: on the fingertips, go deeper
     probe_touches: int = 2               # re-touches to confirm a felt contact before closing
-    #: with feedback: close gently (× close_s) until the first vibration and feel where the
-    #: object touches before squeezing; 0 = off (the default: see docs/participants.md)
-    feel_fraction: float = 0.0
     max_adjust: int = 3                  # re-grasps after a felt poor location, per attempt
     grasp_confidence: float = 0.75       # standard: closing-travel fraction read as "holding"
     travel_noise: float = 0.2            # noise of the travel estimated from the motor sound
@@ -151,6 +148,7 @@ class PolicyParams:
     # gaze
     look_away_rate_hz: float = 0.3
     glance_mean_s: float = 0.6
+    uncertain_boost: float = 1.5         # standard: glance rate × this while closing … opening
     look_away_boost: float = 2.0         # glance rate × this for 2 s after a failed attempt
     # drift
     rezero_travel_s: float = 2.5         # reaching the re-zero position and back costs time
@@ -202,8 +200,6 @@ class Policy:
         self.good_grasp = None
         self._grasp_candidate = None
         self._lost_x_hat = math.nan
-        self._touch_stage = 0
-        self._touch_t = 0.0
         self.phase = Phase.START
         self.t_phase = 0.0
         self.n_attempts = 0
@@ -349,6 +345,10 @@ class Policy:
         if t < self.glance_until:
             return False
         rate = self.p.look_away_rate_hz * (self.p.look_away_boost if t < self.boost_until else 1.0)
+        if not self.p.tactile and self.phase in (Phase.CLOSE, Phase.LIFT, Phase.LOWER, Phase.OPEN):
+            # without feedback the hand's state is uncertain just when it matters (has it
+            # closed on the object, is it still held, is it down): the pull to look is stronger
+            rate *= self.p.uncertain_boost
         if self.rng.random() < rate * dt:
             self.glance_until = t + self.rng.gamma(4.0, self.p.glance_mean_s / 4.0)
             return False
@@ -440,11 +440,6 @@ class Policy:
             elif t - self.t_phase > 3.0:
                 self._probe_back = False
                 self._begin_close(t)
-        elif (ph == Phase.CLOSE and p.tactile and p.feel_fraction > 0 and self._touch_stage < 2
-              and self._feel(t, tp)):
-            # with feedback: close gently until the first vibration, then feel where the object
-            # touches before squeezing (see _feel)
-            s_f = p.close_s * p.feel_fraction if self._touch_stage == 0 else 0.0
         elif ph == Phase.CLOSE:
             s_f = p.close_s
             stall_seen = (self.cues.stall_t > self.t_phase
@@ -623,57 +618,7 @@ class Policy:
         self._seg = None
         self._target = np.asarray(pr.wrist_pos, float) - back * self._a
 
-    def _feel(self, t: float, tp: TactorPercept | None) -> bool:
-        """Feeling for the object with feedback, before the squeeze; False once the squeeze
-        (stage 2) begins or the gentle closing ended without a touch (then the ordinary
-        closing and its verdict take over)."""
-        p, k = self.p, self.k
-        felt = tp is not None and tp.felt
-        if self._touch_stage == 0:
-            if felt:
-                self._touch_stage, self._touch_t = 1, t
-                return True
-            # (a pause of a gentle myoelectric command is not the hand closed: only a travel of
-            # a full closure or a long time ends the feeling)
-            full = k.open_aperture_m - k.object_diameter_m
-            if self._travel > 0.9 * full or t - self.t_phase > 2.5:
-                self._touch_stage = 2          # closed without feeling anything: the verdict
-                self.t_phase = t
-                return False
-            return True
-        # stage 1: touching lightly, waiting for where
-        if not felt:
-            if t - self._touch_t > 0.6:
-                self._touch_stage = 0          # the touch ended: feel on
-            return True
-        if tp.side == 2 and not self._holding(None):
-            self.events.append((t, "touch", "dorsal"))
-            self.grasps.append((t, "touch dorsal", self._target.copy(), tp.x_hat))
-            self._shift_next(0.03 * self._finger_sign(), 0.0, relative=True)
-            self._open_then_fail(t)
-            return True
-        if tp.side == 1 and math.isfinite(tp.x_hat):
-            if tp.x_hat > k.x_good + p.x_deeper and self.n_adjust < p.max_adjust:
-                self.n_adjust += 1
-                d = max(0.01, (tp.x_hat - k.x_good) * k.finger_length_m)
-                self.events.append((t, "touch", "fingertips: deeper"))
-                self.grasps.append((t, "touch deeper", self._target.copy(), tp.x_hat))
-                self._opening_until = t + 0.4 * p.open_time_s
-                self._move(t + 0.15, self._target + d * self._a, p.approach_speed_m_s)
-                self._enter(Phase.ADJUST, t)
-                return True
-            self._touch_stage = 2              # a good place: squeeze
-            self.t_phase = t
-            self.events.append((t, "touch", "squeeze"))
-            return False
-        if t - self._touch_t > 1.2:
-            self._touch_stage = 2
-            self.t_phase = t
-            return False
-        return True
-
     def _begin_close(self, t: float) -> None:
-        self._touch_stage = 0
         self._seg = None
         self._stall_t = -1.0
         self._travel = 0.0
