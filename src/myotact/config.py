@@ -387,6 +387,9 @@ class StudyConfig:
     contact_debounce_s: float = key(0.02, "s", "a contact onset counts only after at least this "
                                     "long without contact (sensor chatter is one contact)",
                                     lo=0.0, hi=10.0)
+    grasp_hold_s: float = key(1.0, "s", "exploration rate: the grasp is the first run of "
+                              "pressure >= p_grasp_v held this long (0 = its first tick)",
+                              lo=0.0, hi=60.0)
     grasp_fallback_s: float = key(1.0, "s", "pressure sensor failed: the grasp is the first "
                                   "palmar contact held this long", lo=0.0, lo_open=True, hi=60.0)
     failed_sensors: str = key("", "-", "injected sensor failures, space-separated "

@@ -9,8 +9,11 @@ Per trial, from a recording (``SessionReader.trial``):
   A **contact onset** is a tick with ``contact_side != none`` preceded by at least
   ``contact_debounce_s`` without contact (a change of side during one contact is not an onset;
   a contact already present in the trial's first tick is not an onset). The **grasp** is the
-  first tick with ``pressure ≥ [reflex] p_grasp_v``; with the pressure sensor failed, the start of
-  the first palmar contact that lasts ``grasp_fallback_s``. Without a grasp every onset counts.
+  first tick of the first run of ``pressure ≥ [reflex] p_grasp_v`` held for ``grasp_hold_s``
+  (1 s: a grasp that holds the object, not the thumb pad's spike when the closing fingers strike
+  it or a squeeze it rolls out of; 0 = the first such tick); with the pressure sensor failed,
+  the start of the first palmar contact that lasts ``grasp_fallback_s``. Without a grasp every
+  onset counts.
 * ``fast_slip_rate`` — fast slips found by the controller's offline detector
   (:func:`myotact.control.detect_slips`, the same core as the online one) on the recorded
   ``pressure`` with the recorded ``u_open``, in both conditions, ÷ trial time (1/s).
@@ -80,23 +83,27 @@ def contact_onsets(contact_side: Any, debounce_ticks: int = 0) -> np.ndarray:
     return starts[np.asarray(keep, dtype=bool)]
 
 
+def _first_run(mask: np.ndarray, min_ticks: int) -> int | None:
+    """First tick of the first run of True at least ``min_ticks`` long (≥ 1), or None."""
+    if not mask.any():
+        return None
+    edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    long = np.flatnonzero(stops - starts >= max(1, int(min_ticks)))
+    return int(starts[long[0]]) if long.size else None
+
+
 def grasp_index(pressure: Any | None, p_grasp_v: float, *, contact_side: Any | None = None,
-                fallback_ticks: int = 1000) -> int | None:
-    """First tick of the grasp, or None. With ``pressure`` None (sensor failed), the first tick
-    of the first palmar contact lasting ``fallback_ticks``."""
+                fallback_ticks: int = 1000, hold_ticks: int = 1) -> int | None:
+    """First tick of the grasp, or None: the first run of ``pressure ≥ p_grasp_v`` lasting at
+    least ``hold_ticks`` (1 = the first such tick). With ``pressure`` None (sensor failed), the
+    first tick of the first palmar contact lasting ``fallback_ticks``."""
     if pressure is not None:
-        p = np.asarray(pressure, dtype=float)
-        hit = np.flatnonzero(p >= p_grasp_v)
-        return int(hit[0]) if hit.size else None
+        return _first_run(np.asarray(pressure, dtype=float) >= p_grasp_v, hold_ticks)
     if contact_side is None:
         return None
     pal = np.asarray(contact_side).astype(np.int64) == int(ContactSide.PALMAR)
-    if not pal.any():
-        return None
-    edges = np.diff(np.concatenate(([0], pal.astype(np.int8), [0])))
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    long = np.flatnonzero(stops - starts >= fallback_ticks)
-    return int(starts[long[0]]) if long.size else None
+    return _first_run(pal, fallback_ticks)
 
 
 def _detect_fast(pressure: np.ndarray, u_open: np.ndarray | None, config: Config,
@@ -139,7 +146,8 @@ def trial_metrics(attrs: Mapping[str, Any], arrays: Mapping[str, np.ndarray],
     if "contact" not in failed and "contact_side" in arrays:
         side = np.asarray(arrays["contact_side"])
         k_grasp = grasp_index(pressure, cfg.reflex.p_grasp_v, contact_side=side,
-                              fallback_ticks=max(1, round(sc.grasp_fallback_s / dt)))
+                              fallback_ticks=max(1, round(sc.grasp_fallback_s / dt)),
+                              hold_ticks=max(1, round(sc.grasp_hold_s / dt)))
         onsets = contact_onsets(side, debounce_ticks=round(sc.contact_debounce_s / dt))
         n = int(np.sum(onsets < k_grasp)) if k_grasp is not None else int(onsets.size)
         out["exploration_rate"] = n / trial_time
