@@ -1,0 +1,88 @@
+"""The paper's Results beside one or more simulated studies, as Markdown tables.
+
+    PYTHONPATH=src python benchmarks/paper_table.py STUDY_DIR [STUDY_DIR ...]
+
+Reads each folder's ``participants.csv`` and ``stats.json`` (written by ``myotact study``).
+Prints, for the first folder, the per-metric table of the README (mean ± SE per group, Welch,
+Levene) and, for all folders, one row per study with every group mean ± SE, Levene's p of the
+score and whether each group difference has the paper's direction.
+"""
+import json
+import math
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+#: the paper's Results (§III): mean, SE per group
+PAPER = {"score": (0.63, 0.10, 0.82, 0.01), "time_remaining": (16.9, 3.74, 18.6, 0.78),
+         "look_away": (0.19, 0.05, 0.18, 0.05), "exploration_rate": (0.56, 0.05, 0.67, 0.05),
+         "fast_slip_rate": (0.08, 0.01, 0.07, 0.007)}
+LABEL = {"score": "score", "time_remaining": "time remaining (s)", "look_away": "look-away",
+         "exploration_rate": "exploration rate (1/s)", "fast_slip_rate": "fast slip rate (1/s)"}
+DIGITS = {"score": 3, "time_remaining": 2, "look_away": 3, "exploration_rate": 3,
+          "fast_slip_rate": 3}
+
+
+def group_stats(per: pd.DataFrame, metric: str):
+    out = {}
+    for cond in ("standard", "tactile"):
+        x = per.loc[per.condition == cond, metric].dropna()
+        out[cond] = (x.mean(), x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else math.nan)
+    return out
+
+
+def fmt(m, se, d):
+    return f"{m:.{d}f} ± {se:.{d}f}"
+
+
+def main(dirs):
+    rows = []
+    for i, d in enumerate(map(Path, dirs)):
+        per = pd.read_csv(d / "participants.csv")
+        st = json.loads((d / "stats.json").read_text())
+        run = json.loads((d / "run.json").read_text()) if (d / "run.json").exists() else {}
+        if i == 0:
+            print(f"### {d} (seed {run.get('seed', '?')}, {run.get('trials', '?')} trials)\n")
+            print("| metric | paper standard | paper tactile | bench standard | bench tactile "
+                  "| Welch (bench) | Levene (bench) |")
+            print("|---|---|---|---|---|---|---|")
+            for m, (ps, pse, pt, pte) in PAPER.items():
+                g = group_stats(per, m)
+                w, lv = st["welch"].get(m, {}), st["levene"].get(m, {})
+                wt = (f"t({w['df']:.2f}) = {w['statistic']:.2f}, p = {w['pvalue']:.3g}"
+                      if "statistic" in w else "n/a")
+                lt = (f"F({lv['df1']:.0f},{lv['df2']:.0f}) = {lv['statistic']:.2f}, "
+                      f"p = {lv['pvalue']:.3g}" if "statistic" in lv else "n/a")
+                dd = DIGITS[m]
+                print(f"| {LABEL[m]} | {ps} ± {pse} | {pt} ± {pte} | {fmt(*g['standard'], dd)} | "
+                      f"{fmt(*g['tactile'], dd)} | {wt} | {lt} |")
+            print()
+        row = {"seed": run.get("seed", d.name)}
+        same = 0
+        for m, (ps, _, pt, _) in PAPER.items():
+            g = group_stats(per, m)
+            row[m] = (g["standard"], g["tactile"])
+            same += (g["tactile"][0] - g["standard"][0]) * (pt - ps) > 0
+        row["levene_p"] = st["levene"]["score"].get("pvalue", math.nan)
+        row["same_direction"] = same
+        rows.append(row)
+    head = " | ".join(f"{LABEL[m]} std | tac" for m in PAPER)
+    print(f"| seed | {head} | Levene p (score) | directions as the paper |")
+    print("|---" * (2 + 2 * len(PAPER) + 1) + "|")
+    print("| paper | " + " | ".join(f"{ps}±{pse} | {pt}±{pte}" for ps, pse, pt, pte in
+                                     PAPER.values()) + " | < 0.05 | 5 / 5 |")
+    for r in rows:
+        cells = []
+        for m in PAPER:
+            (ms, ss), (mt, st_) = r[m]
+            d = DIGITS[m]
+            cells.append(f"{ms:.{d}f}±{ss:.{d}f} | {mt:.{d}f}±{st_:.{d}f}")
+        print(f"| {r['seed']} | " + " | ".join(cells) +
+              f" | {r['levene_p']:.4f} | {r['same_direction']} / 5 |")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 2:
+        sys.exit(__doc__)
+    main(sys.argv[1:])
