@@ -153,7 +153,9 @@ class PolicyParams:
     # drift
     rezero_travel_s: float = 2.5         # reaching the re-zero position and back costs time
     misbehave_s: float = 0.6             # hand moving without intent this long → re-zero
-    aim_learning_rate: float = 0.3       # fraction of a held grasp's offset learned per trial
+    aim_learning_rate: float = 0.5       # with feedback: fraction of a carried grasp's offset
+    #                                      learned per trial (the felt location confirms it)
+    kr_learning_rate: float = 0.1        # without: from a successful trial's grasp only
     tactile: bool = False
 
 

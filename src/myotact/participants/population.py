@@ -250,15 +250,16 @@ class Participant:
         """The trial is over; ``success``: the experimenter ended it (the object was placed).
 
         The participant learns where to aim the next reach (knowledge of results): the wrist
-        position of the trial's last held grasp minus the trial's first aim, with the rate
-        ``aim_learning_rate``. With feedback the held grasp is known at once, and corrected by
-        the felt contact location; without, only a trial the experimenter ended tells that
-        the grasp was good, and nothing tells how good. Practice with vision teaches no
+        position of the trial's last carried grasp minus the trial's first aim, at the rate
+        ``aim_learning_rate`` with feedback (every carried grasp, corrected by the felt contact
+        location) or ``kr_learning_rate`` without (knowledge of results only: a trial the
+        experimenter ended tells that the grasp was good enough, nothing tells how good). Practice with vision teaches no
         correction (the hand was watched, its reach errors are not the blind ones).
         """
         self.trials_done += 1
         pol = self.policy
-        rate = self.params.policy.aim_learning_rate
+        pp = self.params.policy
+        rate = pp.aim_learning_rate if self.tactile else pp.kr_learning_rate
         if (pol is None or self._vision or rate <= 0 or pol.good_grasp is None
                 or pol.first_aim is None):
             return
