@@ -60,6 +60,21 @@ def test_grasp_from_pressure_and_fallback():
     assert grasp_index(None, PG, contact_side=a["contact_side"], fallback_ticks=1000) == 5500
 
 
+@needs_control
+def test_a_pressure_spike_is_not_the_grasp():
+    """The thumb pad's spike when the closing fingers strike the object (5 ms ≥ p_g at 2.5 s)
+    does not end the exploration count: the grasp is the first run held [study] grasp_hold_s."""
+    t, a = constructed_trial()
+    a["pressure"][2500:2505] = PG + 1.0
+    assert grasp_index(a["pressure"], PG) == 2500
+    assert grasp_index(a["pressure"], PG, hold_ticks=1000) == 6000
+    held = trial_metrics(attrs(True, 10.0), {**a, "t": t}, CFG)
+    first = trial_metrics(attrs(True, 10.0), {**a, "t": t},
+                          CFG.replace(study={"grasp_hold_s": 0.0}))
+    assert held["exploration_rate"] == pytest.approx(4 / 10.0)   # 1.0, 2.0, 3.0, 5.5 s
+    assert first["exploration_rate"] == pytest.approx(2 / 10.0)  # only those before 2.5 s
+
+
 def attrs(completed, duration, score=1.0, tr=None):
     return {"score": score, "time_remaining": (60 - duration) if completed else 0.0,
             "completed": completed, "duration_s": duration}
