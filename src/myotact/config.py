@@ -336,6 +336,11 @@ class ParticipantsConfig:
                               lo=0.0, hi=5.0)
     command_cv: float = key(0.15, "1", "signal-dependent noise of the intended activation "
                             "(coefficient of variation)", lo=0.0, hi=2.0)
+    grasp_confidence_lo: float = key(0.6, "1", "strategy without feedback: a closing travel heard "
+                                     "shorter than this fraction of the open aperture is taken "
+                                     "as holding (per participant, uniform lo..hi)",
+                                     lo=0.0, hi=2.0)
+    grasp_confidence_hi: float = key(0.9, "1", "upper end of that strategy's draw", lo=0.0, hi=2.0)
     # gaze
     look_away_a: float = key(1.5, "1", "per-participant look-away proportion ~ Beta(a, b)",
                              lo=0.01, hi=100.0)

@@ -108,6 +108,7 @@ class Population:
             command_cv=c.command_cv,
             search_step_m=0.015 * math.sqrt(skill),
             probe_touches=int(rng.integers(0, 4)),
+            grasp_confidence=u(c.grasp_confidence_lo, c.grasp_confidence_hi),
             look_away_rate_hz=look_q / ((1.0 - look_q) * glance),
             glance_mean_s=glance,
             rezero_travel_s=c.rezero_travel_s,
