@@ -35,6 +35,7 @@ def run_one(job):
     from myotact.participants import draw_cohort
     from myotact.study.metrics import trial_metrics
     from myotact.study.trial import calibrate_participant, run_trial
+    from myotact.participants.policy import Phase
     cfg = Config.default()
     p = draw_cohort(16 if i < 16 else i + 1, seed, cfg)[i]
     if overrides:
@@ -68,7 +69,13 @@ def run_one(job):
                      f"end {where:14s} | {summ}")
         if events:
             lines.extend(f"      {t:6.2f} {e} {d}" for t, e, d in ev)
-        rows.append(dict(participant=p.id, condition=p.condition, **{
+        phase_s = {}
+        tr = r.extra.get("phases", [])
+        for (t0, ph), (t1, _) in zip(tr, tr[1:] + [(r.duration_s, None)]):
+            name = Phase(ph).name
+            phase_s[name] = phase_s.get(name, 0.0) + (t1 - t0)
+        rows.append(dict(participant=p.id, condition=p.condition, success=r.success,
+                         **{f"phase_{k}": v for k, v in phase_s.items()}, **{
             k2: m[k2] for k2 in ("score", "time_remaining", "look_away", "exploration_rate",
                                  "fast_slip_rate")}))
     return "\n".join(lines), rows
@@ -103,7 +110,13 @@ def main():
             print(text, flush=True)
             rows.extend(r)
     df = pd.DataFrame(rows)
-    per = df.groupby(["participant", "condition"]).mean(numeric_only=True).reset_index()
+    ph = [c for c in df.columns if c.startswith("phase_")]
+    if ph:
+        ok = df[df.success.astype(bool)].fillna({c: 0.0 for c in ph})
+        print("seconds per phase in successful trials (mean):")
+        print(ok.groupby("condition")[ph].mean().round(2).T.to_string())
+    per = df.drop(columns=ph + ["success"]).groupby(["participant", "condition"]).mean(
+        numeric_only=True).reset_index()
     if per.condition.nunique() == 2:
         from scipy import stats
         lev = stats.levene(*(g.score for _, g in per.groupby("condition")), center="median")

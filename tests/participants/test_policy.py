@@ -37,7 +37,7 @@ def test_aim_learned_from_the_carried_grasp(condition, success, learns):
     p.begin_trial(KNOW, np.random.default_rng(1), 0)
     pol = p.policy
     offset = np.array([0.02, -0.01, 0.005])
-    pol.good_grasp = pol.first_aim + offset
+    pol.good_grasp = pol.first_belief + offset
     p.end_trial(success=success)
     rate = pol.p.aim_learning_rate if condition == "tactile" else pol.p.kr_learning_rate
     expected = rate * np.array([0.02, -0.01, 0.0]) if learns else np.zeros(3)
@@ -50,7 +50,7 @@ def test_aim_learned_from_the_carried_grasp(condition, success, learns):
 def test_nothing_learned_with_vision_or_without_a_carried_grasp():
     p = person("tactile")
     p.begin_trial(KNOW, np.random.default_rng(1), 0, vision=True)
-    p.policy.good_grasp = p.policy.first_aim + 0.02
+    p.policy.good_grasp = p.policy.first_belief + 0.02
     p.end_trial(success=True)
     p.begin_trial(KNOW, np.random.default_rng(1), 1)
     p.end_trial(success=True)                    # no grasp carried to the set-down

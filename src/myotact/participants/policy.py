@@ -199,6 +199,7 @@ class Policy:
         #: the first aim of this trial and the wrist position of its last held grasp (with the
         #: felt-location correction when there is feedback): what the participant learns from
         self.first_aim = None
+        self.first_belief = None
         self.good_grasp = None
         self._grasp_candidate = None
         self._lost_x_hat = math.nan
@@ -256,6 +257,7 @@ class Policy:
         self.belief = aim + along * u3 + side * v3 + up * np.array([0, 0, 1.0])
         if first:
             self.first_aim = aim.copy()
+            self.first_belief = self.belief.copy()
         self._at_release = at is not None
         if at is not None:
             self.belief = np.asarray(at, float) + e * self.rng.normal(0.0, 0.006, 3) * np.array(

@@ -251,7 +251,8 @@ class Participant:
         """The trial is over; ``success``: the experimenter ended it (the object was placed).
 
         The participant learns where to aim the next reach (knowledge of results): the wrist
-        position of the trial's last carried grasp minus the trial's first aim, at the rate
+        position of the trial's last carried grasp minus where the object was first believed to
+        be (the first reach's target, with its constant and variable error), at the rate
         ``aim_learning_rate`` with feedback (every carried grasp, corrected by the felt contact
         location) or ``kr_learning_rate`` without (knowledge of results only: a trial the
         experimenter ended tells that the grasp was good enough, nothing tells how good). Practice with vision teaches no
@@ -262,11 +263,13 @@ class Participant:
         pp = self.params.policy
         rate = pp.aim_learning_rate if self.tactile else pp.kr_learning_rate
         if (pol is None or self._vision or rate <= 0 or pol.good_grasp is None
-                or pol.first_aim is None):
+                or pol.first_belief is None):
             return
         if not (self.tactile or success):
             return
-        d = np.asarray(pol.good_grasp, float) - np.asarray(pol.first_aim, float)
+        # where the object turned out to be, against where it was believed to be (the reach's
+        # constant error is in the belief: it is what the lesson corrects)
+        d = np.asarray(pol.good_grasp, float) - np.asarray(pol.first_belief, float)
         d[2] = 0.0
         if float(np.linalg.norm(d)) > 0.08:       # not the same object position: ignore
             return
