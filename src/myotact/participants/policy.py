@@ -465,10 +465,15 @@ class Policy:
                     self._held = True
                     self._lost_x_hat = tp.x_hat if tp is not None else math.nan
                     if not self._at_release:
+                        # where the good grasp pose was, as far as the participant can tell:
+                        # with feedback, here corrected by the felt location (x̂ above x_good:
+                        # the grasp was too shallow by (x̂ − x_good)·L); without, here less the
+                        # approach's deliberate overshoot (a grasp that held says nothing finer)
                         g = np.asarray(pr.wrist_pos, float).copy()
                         if p.tactile and tp is not None and math.isfinite(tp.x_hat):
-                            # the felt location says how much deeper the grasp should have been
-                            g = g + 0.5 * (tp.x_hat - k.x_good) * k.finger_length_m * self._a
+                            g = g + (tp.x_hat - k.x_good) * k.finger_length_m * self._a
+                        else:
+                            g = g - p.overshoot_m * self._a
                         self._grasp_candidate = g
                     self._load_ref = None
                     # the object moves with the hand: carry it by the remembered
