@@ -2,7 +2,8 @@
 
     PYTHONPATH=src python benchmarks/paper_table.py STUDY_DIR [STUDY_DIR ...]
 
-Reads each folder's ``participants.csv`` and ``stats.json`` (written by ``myotact study``).
+Reads each folder's ``stats.json`` (written by ``myotact study``: group means and SEs are its
+Welch entries) and ``run.json``; the paper's values are ``myotact.report.paper``'s.
 Prints, for the first folder, the per-metric table of the README (mean ± SE per group, Welch,
 Levene) and, for all folders, one row per study with every group mean ± SE, Levene's p of the
 score and whether each group difference has the paper's direction.
@@ -12,24 +13,22 @@ import math
 import sys
 from pathlib import Path
 
-import pandas as pd
+from myotact.report.paper import PAPER_GROUP_VALUES
 
-#: the paper's Results (§III): mean, SE per group
-PAPER = {"score": (0.63, 0.10, 0.82, 0.01), "time_remaining": (16.9, 3.74, 18.6, 0.78),
-         "look_away": (0.19, 0.05, 0.18, 0.05), "exploration_rate": (0.56, 0.05, 0.67, 0.05),
-         "fast_slip_rate": (0.08, 0.01, 0.07, 0.007)}
+#: the paper's Results (§III): mean, SE per group, as printed
+PAPER = {m: (g.mean_standard, g.se_standard, g.mean_tactile, g.se_tactile)
+         for m, g in PAPER_GROUP_VALUES.items()}
 LABEL = {"score": "score", "time_remaining": "time remaining (s)", "look_away": "look-away",
          "exploration_rate": "exploration rate (1/s)", "fast_slip_rate": "fast slip rate (1/s)"}
 DIGITS = {"score": 3, "time_remaining": 2, "look_away": 3, "exploration_rate": 3,
           "fast_slip_rate": 3}
 
 
-def group_stats(per: pd.DataFrame, metric: str):
-    out = {}
-    for cond in ("standard", "tactile"):
-        x = per.loc[per.condition == cond, metric].dropna()
-        out[cond] = (x.mean(), x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else math.nan)
-    return out
+def group_stats(stats: dict, metric: str):
+    """(mean, SE) per condition from stats.json's Welch entry (NaN where not computable)."""
+    w = stats["welch"].get(metric, {})
+    return {c: (w.get(f"mean_{c}", math.nan), w.get(f"se_{c}", math.nan))
+            for c in ("standard", "tactile")}
 
 
 def fmt(m, se, d):
@@ -39,7 +38,6 @@ def fmt(m, se, d):
 def main(dirs):
     rows = []
     for i, d in enumerate(map(Path, dirs)):
-        per = pd.read_csv(d / "participants.csv")
         st = json.loads((d / "stats.json").read_text())
         run = json.loads((d / "run.json").read_text()) if (d / "run.json").exists() else {}
         if i == 0:
@@ -48,7 +46,7 @@ def main(dirs):
                   "| Welch (bench) | Levene (bench) |")
             print("|---|---|---|---|---|---|---|")
             for m, (ps, pse, pt, pte) in PAPER.items():
-                g = group_stats(per, m)
+                g = group_stats(st, m)
                 w, lv = st["welch"].get(m, {}), st["levene"].get(m, {})
                 wt = (f"t({w['df']:.2f}) = {w['statistic']:.2f}, p = {w['pvalue']:.3g}"
                       if "statistic" in w else "n/a")
@@ -61,9 +59,9 @@ def main(dirs):
         row = {"seed": run.get("seed", d.name)}
         same = 0
         for m, (ps, _, pt, _) in PAPER.items():
-            g = group_stats(per, m)
+            g = group_stats(st, m)
             row[m] = (g["standard"], g["tactile"])
-            same += (g["tactile"][0] - g["standard"][0]) * (pt - ps) > 0
+            same += (g["tactile"][0] - g["standard"][0]) * (float(pt) - float(ps)) > 0
         row["levene_p"] = st["levene"]["score"].get("pvalue", math.nan)
         row["same_direction"] = same
         rows.append(row)

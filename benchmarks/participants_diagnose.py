@@ -28,7 +28,7 @@ def _where(pos, quat, geo):
 
 
 def run_one(job):
-    seed, i, trials, limit, events, overrides = job
+    seed, n, i, trials, limit, events, overrides = job
     from myotact.bench import Bench
     from myotact.config import Config
     from myotact.control import Controller
@@ -37,7 +37,7 @@ def run_one(job):
     from myotact.study.trial import calibrate_participant, run_trial
     from myotact.participants.policy import Phase
     cfg = Config.default()
-    p = draw_cohort(16 if i < 16 else i + 1, seed, cfg)[i]
+    p = draw_cohort(n, seed, cfg)[i]
     if overrides:
         import dataclasses
         p.params = dataclasses.replace(p.params, policy=dataclasses.replace(
@@ -93,16 +93,20 @@ def main():
     ap.add_argument("--policy", action="append", default=[], metavar="KEY=VALUE",
                     help="override a PolicyParams field for every participant (repeatable)")
     a = ap.parse_args()
+    from myotact.participants.policy import PolicyParams
+    defaults = PolicyParams()
     overrides = {}
     for item in a.policy:
         key, _, val = item.partition("=")
-        overrides[key] = type(getattr(__import__("myotact.participants.policy", fromlist=["x"])
-                                      .PolicyParams(), key))(val)
+        if not hasattr(defaults, key):
+            ap.error(f"--policy {item!r}: PolicyParams has no field {key!r}")
+        kind = type(getattr(defaults, key))
+        overrides[key] = val.lower() in ("1", "true", "yes") if kind is bool else kind(val)
     from myotact.config import Config
     from myotact.participants import draw_cohort
     cohort = draw_cohort(a.n, a.seed, Config.default())
     idx = [i for i, p in enumerate(cohort) if a.only in (None, p.condition)]
-    jobs = [(a.seed, i, a.trials, a.limit, a.events, overrides) for i in idx]
+    jobs = [(a.seed, a.n, i, a.trials, a.limit, a.events, overrides) for i in idx]
     import pandas as pd
     rows = []
     with ProcessPoolExecutor(a.workers) as ex:

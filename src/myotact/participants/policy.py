@@ -196,9 +196,9 @@ class Policy:
         #: what the participant has learned in earlier trials about where to aim the reach
         #: (m, world): added to the practised grasp pose (see Participant.end_trial)
         self._aim = np.zeros(3) if aim_correction is None else np.asarray(aim_correction, float)
-        #: the first aim of this trial and the wrist position of its last held grasp (with the
-        #: felt-location correction when there is feedback): what the participant learns from
-        self.first_aim = None
+        #: where the object was first believed to be in this trial, and the good grasp pose as
+        #: the participant could tell it from the last grasp carried to the set-down: what the
+        #: participant learns from (Participant.end_trial)
         self.first_belief = None
         self.good_grasp = None
         self._grasp_candidate = None
@@ -256,7 +256,6 @@ class Policy:
         aim = np.asarray(k.grasp_pos, float) + self._aim
         self.belief = aim + along * u3 + side * v3 + up * np.array([0, 0, 1.0])
         if first:
-            self.first_aim = aim.copy()
             self.first_belief = self.belief.copy()
         self._at_release = at is not None
         if at is not None:
@@ -269,8 +268,18 @@ class Policy:
         self.search_offsets = self._search_pattern()
         self.n_search = 0
         self._bin_shift = np.asarray(k.place_pos, float) - np.asarray(k.grasp_pos, float)
-        self._place_err = e * self.rng.normal(0.0, p.place_sd_m, 3) * np.array([1, 1, 0.3])
-        self.place_belief = np.asarray(k.place_pos, float) + self._place_err
+        self._remember_end_bin()
+
+    def _remember_end_bin(self) -> None:
+        """Draw the remembered end-bin position (memory error, smaller in height)."""
+        self._place_err = self._err * self.rng.normal(0.0, self.p.place_sd_m, 3) * np.array(
+            [1, 1, 0.3])
+        self.place_belief = np.asarray(self.k.place_pos, float) + self._place_err
+
+    @property
+    def first_aim(self) -> np.ndarray:
+        """The error-free aim of this trial: the practised grasp pose plus what was learned."""
+        return np.asarray(self.k.grasp_pos, float) + self._aim
 
     def _search_pattern(self) -> list:
         """Offsets (lateral, along the approach) tried in turn when nothing is found.
@@ -481,9 +490,7 @@ class Policy:
                     if self._at_release:
                         # picked up again where it was let go, beside the end bin: place it
                         # by the remembered end-bin position (a fresh memory error)
-                        self._place_err = self._err * self.rng.normal(0.0, p.place_sd_m, 3) * \
-                            np.array([1, 1, 0.3])
-                        self.place_belief = np.asarray(k.place_pos, float) + self._place_err
+                        self._remember_end_bin()
                     else:
                         self.place_belief = (np.asarray(pr.wrist_pos, float)
                                              + self._bin_shift + self._place_err)
