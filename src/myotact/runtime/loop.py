@@ -186,9 +186,11 @@ class Runtime:
                            self.timing.arrays(self._trial_timing_start).items() if k != "fault"})
             write_runtime_extras(self.writer.path, trial.index, extras)
             self._paused = True
+        # the automatic collector is off during the run: collect here, in the pause while the
+        # hand is held at zero
         del trial
-        gc.collect()          # the automatic collector is off during the run: collect here,
-        self._written.append(trial_index)   # in the pause while the hand is held at zero
+        gc.collect()
+        self._written.append(trial_index)
 
     def start_rezero(self) -> None:
         if self._rezero is not None:
