@@ -100,6 +100,64 @@ def test_interrupted_study_resumes_with_the_same_results(tmp_path):
     assert bad.exit_code != 0 and "P01.h5" in bad.output
 
 
+def _children(pid):
+    """Pids of the live processes whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text()
+            except OSError:
+                continue
+            fields = stat[stat.rindex(")") + 2:].split()
+            if int(fields[1]) == pid and fields[0] != "Z":
+                out.append(int(d.name))
+    return out
+
+
+def _alive(pid):
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat[stat.rindex(")") + 2:].split()[0] != "Z"
+
+
+@needs_sim
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+def test_sigterm_stops_the_workers(tmp_path):
+    """SIGTERM to `myotact study` stops its worker processes too (none is left running into
+    the folder), says how to resume, and exits non-zero; the resumed run completes."""
+    cfg, cfg_path = tiny_config(tmp_path)
+    out = tmp_path / "s"
+    args = ["--out", str(out), "--participants", "2", "--trials", "3", "--seed", "6",
+            "--workers", "2", "--config", str(cfg_path), "--quiet", "--no-report"]
+    env = dict(os.environ, PYTHONPATH=SRC)
+    proc = subprocess.Popen([sys.executable, "-m", "myotact", "study", *args], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not list((out / "sessions").glob("*.h5")):
+            time.sleep(0.05)                      # the workers are writing their sessions
+        assert list((out / "sessions").glob("*.h5")), "no session started within 120 s"
+        kids = _children(proc.pid)
+        assert kids                               # the manager and the two workers
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode != 0
+    assert "resumes" in err
+    deadline = time.time() + 10
+    while time.time() < deadline and any(_alive(k) for k in kids):
+        time.sleep(0.05)
+    assert not any(_alive(k) for k in kids), "worker processes outlived the study"
+    res = CliRunner().invoke(study_cmd, args)
+    assert res.exit_code == 0, res.output
+    assert (out / "participants.csv").exists()
+
+
 def test_cli_rejects_an_odd_cohort(tmp_path):
     res = CliRunner().invoke(study_cmd, ["--out", str(tmp_path / "x"), "--participants", "3",
                                          "--quiet"])

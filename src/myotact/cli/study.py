@@ -46,6 +46,10 @@ def study(out_dir: Path, participants: int | None, trials: int | None, seed: int
                             report=not no_report)
         except (StudyError, SessionFileError, ConfigError, ValueError) as exc:
             raise click.ClickException(str(exc)) from None
+        except KeyboardInterrupt:               # Ctrl-C or SIGTERM: the workers are stopped
+            console.print(f"interrupted: the finished sessions in {out_dir / 'sessions'} are "
+                          "kept; the same command resumes the study")
+            raise SystemExit(130) from None
     for w in caught:
         console.print(f"[yellow]warning:[/yellow] {w.message}")
     ratio = run["simulated_s"] / run["wall_s"] if run["wall_s"] > 0 else float("nan")

@@ -17,11 +17,13 @@
 """
 from __future__ import annotations
 
-import concurrent.futures as cf
+import contextlib
 import json
 import math
 import multiprocessing as mp
 import os
+import signal
+import threading
 import time
 import warnings
 from pathlib import Path
@@ -155,31 +157,61 @@ def _run_sessions(todo, cfg, seed, sessions: Path, n_trials: int, failed, worker
             on_done(part.id)
         return
     ctx = mp.get_context("spawn")
-    with ctx.Manager() as manager:
+    with ctx.Manager() as manager, _terminate_raises():
         queue = manager.Queue()
-        pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        pool = ctx.Pool(workers, initializer=_worker_init)
         try:
-            futs = {pool.submit(_session_task, part.params, cfg, seed,
-                                str(sessions / f"{part.id}.h5"), n_trials,
-                                failed.get(part.id, frozenset()), queue, config_text): part.id
-                    for part in todo}
-            pending = set(futs)
-            while pending:
-                finished, pending = cf.wait(pending, timeout=0.2,
-                                            return_when=cf.FIRST_COMPLETED)
+            running = {part.id: pool.apply_async(
+                _session_task, (part.params, cfg, seed, str(sessions / f"{part.id}.h5"),
+                                n_trials, failed.get(part.id, frozenset()), queue, config_text))
+                for part in todo}
+            while running:
+                time.sleep(0.2)
                 while not queue.empty():
                     queue.get_nowait()
                     on_trial()
-                for f in finished:
-                    f.result()            # re-raise a worker's error here
-                    on_done(futs[f])
+                for pid in [pid for pid, res in running.items() if res.ready()]:
+                    running.pop(pid).get()        # re-raise a worker's error here
+                    on_done(pid)
             while not queue.empty():
                 queue.get_nowait()
                 on_trial()
         except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
+            # an error, Ctrl-C or SIGTERM: stop the workers now; their unfinished sessions are
+            # run again from the start by the next run in this folder
+            pool.terminate()
+            pool.join()
             raise
-        pool.shutdown(wait=True)
+        pool.close()
+        pool.join()
+
+
+class StudyInterrupted(KeyboardInterrupt):
+    """The study process got SIGTERM; raised in the main thread so that the workers stop."""
+
+
+@contextlib.contextmanager
+def _terminate_raises():
+    """SIGTERM → :class:`StudyInterrupted` while the sessions run (main thread only), so a
+    killed study stops its workers instead of leaving them running into the folder."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise StudyInterrupted(f"signal {signum}")
+
+    before = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
+def _worker_init() -> None:
+    """Workers leave Ctrl-C (SIGINT, sent to the whole process group) to the parent, which
+    terminates them; SIGTERM keeps its default (terminate)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _session_task(params, config, seed, path, trials, failed, queue, config_text) -> dict:
