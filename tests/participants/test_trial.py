@@ -10,6 +10,7 @@ from myotact.bench import Bench
 from myotact.config import Condition, Config
 from myotact.control import Controller
 from myotact.participants import Participant, Population
+from myotact.participants.policy import Phase
 from myotact.study.trial import RECORDED_SIGNALS, calibrate_participant, run_trial
 
 #: a participant who remembers the layout exactly (no reach, orientation or placement error)
@@ -128,3 +129,29 @@ def test_bad_arguments():
         run_trial(p, bench, ctrl, limit_s=-1.0, rng=np.random.default_rng(0))
     with pytest.raises(TypeError, match="Generator"):
         run_trial(p, bench, ctrl, limit_s=1.0, rng=0)
+
+
+def test_a_hand_closed_by_drift_is_noticed_and_re_zeroed():
+    """Flexor drift large enough to close the hand at rest (the envelope floor raised to
+    60 % of MVC after calibration): the participant hears the hand close by itself, or finds
+    that it does not open, goes to re-zero, and the hand obeys again (a session-3 finding: a
+    hand stuck closed was never re-zeroed, and the participant failed every later trial)."""
+    p = make("tactile", 0, **SKILLED)
+    cfg = Config.default()
+    cal = calibrate_participant(p, cfg)
+    cfg = cfg.replace(calibration=cal.as_config_section())
+    p.emg.drift_floor[:] = [0.6, 0.0]
+    bench = Bench(cfg, seed=0)
+    ctrl = Controller(cfg, "tactile")
+    r = run_trial(p, bench, ctrl, limit_s=20.0, rng=np.random.default_rng(1))
+    assert r.rezeros >= 1, r.extra["events"][:10]
+    t_detect = next(t for t, ev, _ in r.extra["events"] if ev == "re-zero")
+    t_back = next(t for t, ph in r.extra["phases"] if t > t_detect and ph != Phase.REZERO)
+    s_f = r.signals["s_flexor"]
+    before = (r.t > 0.5) & (r.t < t_back)
+    assert t_detect < 2.0                            # heard at once
+    assert np.median(s_f[before]) > 0.5              # the drift held the flexor channel on
+    # after the re-zero: the flexor channel is quiet at rest again and the hand opens
+    after = (r.t > t_back) & (r.t < t_back + 2.0)
+    assert np.percentile(s_f[after], 75) < 0.05
+    assert r.signals["aperture"][after].max() > 0.08

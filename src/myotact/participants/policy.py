@@ -164,6 +164,10 @@ _RIM_PATTERN = ((0.007, 0.0), (-0.007, 0.0), (0.0, 0.007), (0.0, -0.007), (0.007
                 (-0.007, -0.007), (0.007, -0.007), (-0.007, 0.007), (0.012, 0.0), (-0.012, 0.0))
 
 
+#: rest at the re-zero position before the re-zero (its window is the last 1 s of rest)
+_REZERO_REST_S = 1.5
+
+
 def _min_jerk(s: float) -> float:
     s = min(1.0, max(0.0, s))
     return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
@@ -217,6 +221,9 @@ class Policy:
         self._grasp_quat = np.array(know.grasp_quat, float)
         self._travel = 0.0
         self._misbehave = 0.0
+        self._unintended_m = 0.0        # finger travel heard while nothing was intended
+        self._open_for = 0.0            # time of the current intended opening
+        self._opened_m = 0.0            # finger travel (opening) heard during it
         self._held = False
         self._load_ref = None
         self._after_rezero = Phase.START
@@ -392,15 +399,31 @@ class Policy:
             ph = Phase.DONE
 
         # drift: hand moves although nothing is intended → re-zero
-        idle = ph in (Phase.REACH, Phase.APPROACH, Phase.BACKOFF, Phase.LIFT, Phase.TRANSPORT,
+        idle = ph in (Phase.START, Phase.REACH, Phase.APPROACH, Phase.BACKOFF, Phase.LIFT, Phase.TRANSPORT,
                       Phase.LOWER, Phase.WAIT) and t - self._last_intent_t > 0.5
         if idle and abs(pr.finger_speed_m_s) > 0.01:
             self._misbehave += dt
+            self._unintended_m += abs(pr.finger_speed_m_s) * dt
         else:
             self._misbehave = max(0.0, self._misbehave - 0.5 * dt)
-        if self._misbehave > p.misbehave_s and ph not in (Phase.REZERO, Phase.DONE) and not self._held:
-            self.events.append((t, "re-zero", ph.name))
-            self._misbehave = 0.0
+            self._unintended_m = max(0.0, self._unintended_m - 0.01 * dt)
+        # opening a hand one closed: the motor should run open; silence or closing for
+        # ``misbehave_s`` is a hand that does not obey (the flexor's drift outweighs the opening)
+        opening = ph in (Phase.BACKOFF, Phase.ADJUST) and getattr(self, "_opening_until", -1.0) > t
+        if opening:
+            self._open_for += dt
+            self._opened_m += max(0.0, -pr.finger_speed_m_s) * dt
+        else:
+            self._open_for = self._opened_m = 0.0
+        stuck = opening and self._open_for > p.misbehave_s and self._opened_m < 0.005
+        # the hand moving by itself: for ``misbehave_s``, or by 4 cm of finger travel (a whole
+        # closure takes 0.35 s at full speed and is heard; two 60 ms reflex pulses are 3.6 cm)
+        moving = self._misbehave > p.misbehave_s or self._unintended_m > 0.04
+        if (moving or stuck) and ph not in (Phase.REZERO, Phase.DONE) and not self._held:
+            self.events.append((t, "re-zero", f"{ph.name}: "
+                                + ("does not open" if stuck else "moves by itself")))
+            self._misbehave = self._unintended_m = 0.0
+            self._open_for = self._opened_m = 0.0
             self._after_rezero = ph
             up = self._target + np.array([0.0, 0.0, 0.08])
             self._move(t, up, p.reach_speed_m_s)
@@ -413,6 +436,8 @@ class Policy:
             if t >= p.start_delay_s:
                 self._start_attempt(t)
         elif ph == Phase.REACH:
+            if getattr(self, "_opening_until", -1.0) > t:
+                s_x = p.open_s            # the hand closed by itself before a re-zero: open it
             if done:
                 goal = self._approach_goal() + p.overshoot_m * self._a
                 self._move(t, goal, p.approach_speed_m_s)
@@ -600,18 +625,21 @@ class Policy:
                 self._rezero_leg = 1
                 self._move(t, np.asarray(k.rezero_pos, float), p.reach_speed_m_s)
                 self.t_phase = t
-        elif ph == Phase.REZERO:
+        elif ph == Phase.REZERO and self._rezero_leg == 1:
             if done:
-                if t - self.t_phase < 1.0 + p.rezero_travel_s:
-                    rezero = t - self.t_phase >= p.rezero_travel_s - 0.5 and not getattr(
-                        self, "_rezeroed", False)
-                    if rezero:
-                        self._rezeroed = True
-                else:
-                    self._rezeroed = False
-                    self.rezeros += 1
-                    self._new_belief()
-                    self._start_attempt(t)
+                # arrived: rest there (the controller takes the last second of rest)
+                self._rezero_leg = 2
+                self._rest_from = t
+        elif ph == Phase.REZERO:
+            # at least 1.5 s of rest at the position, and the excursion at least
+            # ``rezero_travel_s`` − 0.5 s long; then the re-zero, and back to the task
+            if (t - self._rest_from >= _REZERO_REST_S
+                    and t - self.t_phase >= p.rezero_travel_s - 0.5):
+                rezero = True
+                self.rezeros += 1
+                self._new_belief()
+                self._start_attempt(t)
+                self._opening_until = t + 0.2 + p.open_time_s   # (after the re-zero's tick)
 
         if s_f > 0 or s_x > 0:
             self._last_intent_t = t
