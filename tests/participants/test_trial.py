@@ -155,3 +155,23 @@ def test_a_hand_closed_by_drift_is_noticed_and_re_zeroed():
     after = (r.t > t_back) & (r.t < t_back + 2.0)
     assert np.percentile(s_f[after], 75) < 0.05
     assert r.signals["aperture"][after].max() > 0.08
+
+
+def test_a_hand_held_open_by_drift_is_noticed_and_re_zeroed():
+    """The extensor's drift outweighing the flexor: closing gives no command at all (the motor
+    stays silent), which the participant notices and re-zeroes; then the hand closes."""
+    p = make("standard", 0, **SKILLED)
+    cfg = Config.default()
+    cal = calibrate_participant(p, cfg)
+    cfg = cfg.replace(calibration=cal.as_config_section())
+    p.emg.drift_floor[:] = [0.0, 0.8]
+    r = run_trial(p, Bench(cfg, seed=0), Controller(cfg, "standard"), limit_s=30.0,
+                  rng=np.random.default_rng(1))
+    events = r.extra["events"]
+    assert r.rezeros >= 1, events[:10]
+    t_detect, _, why = next(e for e in events if e[1] == "re-zero")
+    assert "does not close" in why
+    t_back = next(t for t, ph in r.extra["phases"] if t > t_detect and ph != Phase.REZERO)
+    after = r.t > t_back
+    assert np.percentile(r.signals["s_extensor"][after], 50) < 0.05
+    assert r.signals["aperture"][after].min() < 0.04     # it closes again

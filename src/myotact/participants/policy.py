@@ -224,6 +224,8 @@ class Policy:
         self._unintended_m = 0.0        # finger travel heard while nothing was intended
         self._open_for = 0.0            # time of the current intended opening
         self._opened_m = 0.0            # finger travel (opening) heard during it
+        self._silent_for = 0.0          # time the motor stayed silent although one closes
+        self._stall_t = -1.0
         self._held = False
         self._load_ref = None
         self._after_rezero = Phase.START
@@ -403,32 +405,41 @@ class Policy:
                       Phase.LOWER, Phase.WAIT) and t - self._last_intent_t > 0.5
         if idle and abs(pr.finger_speed_m_s) > 0.01:
             self._misbehave += dt
-            self._unintended_m += abs(pr.finger_speed_m_s) * dt
         else:
             self._misbehave = max(0.0, self._misbehave - 0.5 * dt)
+        # fingers heard moving while the hand is believed open and at rest (not after a
+        # closure or a drop, when a wound-up motor may still snap the fingers shut)
+        if idle and ph in (Phase.START, Phase.REACH, Phase.APPROACH, Phase.WAIT):
+            self._unintended_m += abs(pr.finger_speed_m_s) * dt
+        else:
             self._unintended_m = max(0.0, self._unintended_m - 0.01 * dt)
-        # opening a hand one closed: the motor should run open; silence or closing for
-        # ``misbehave_s`` is a hand that does not obey (the flexor's drift outweighs the opening)
+        # the motor against the intent: opening a hand one has just closed (by ≥ 2 cm), it
+        # should open at all (the envelope takes ~0.4 s to rise); closing an open hand, the
+        # motor should at least run.
+        # Neither for ``misbehave_s`` is a hand that does not obey: the other channel's
+        # drift outweighs the intended one (S_f − S_x of the wrong sign)
         opening = ph in (Phase.BACKOFF, Phase.ADJUST) and getattr(self, "_opening_until", -1.0) > t
         if opening:
             self._open_for += dt
             self._opened_m += max(0.0, -pr.finger_speed_m_s) * dt
         else:
             self._open_for = self._opened_m = 0.0
-        stuck = opening and self._open_for > p.misbehave_s and self._opened_m < 0.005
+        silent = not pr.stalled and abs(pr.finger_speed_m_s) < 0.005
+        if ph == Phase.CLOSE and self._stall_t < 0 and self._travel < 0.005 and silent and not felt:
+            self._silent_for += dt
+        else:
+            self._silent_for = 0.0
+        stuck = ((opening and self._open_for > max(p.misbehave_s, 0.8 * p.open_time_s)
+                  and self._travel >= 0.02 and self._opened_m < 0.005)
+                 or self._silent_for > p.misbehave_s)
         # the hand moving by itself: for ``misbehave_s``, or by 4 cm of finger travel (a whole
         # closure takes 0.35 s at full speed and is heard; two 60 ms reflex pulses are 3.6 cm)
         moving = self._misbehave > p.misbehave_s or self._unintended_m > 0.04
         if (moving or stuck) and ph not in (Phase.REZERO, Phase.DONE) and not self._held:
-            self.events.append((t, "re-zero", f"{ph.name}: "
-                                + ("does not open" if stuck else "moves by itself")))
-            self._misbehave = self._unintended_m = 0.0
-            self._open_for = self._opened_m = 0.0
-            self._after_rezero = ph
-            up = self._target + np.array([0.0, 0.0, 0.08])
-            self._move(t, up, p.reach_speed_m_s)
-            self._rezero_leg = 0
-            self._enter(Phase.REZERO, t)
+            why = ("moves by itself" if moving else
+                   "does not close" if ph == Phase.CLOSE else "does not open")
+            self.events.append((t, "re-zero", f"{ph.name}: {why}"))
+            self._go_rezero(t, ph)
             ph = Phase.REZERO
 
         rezero = False
@@ -537,6 +548,12 @@ class Policy:
                     self._open_then_fail(t)
                 else:
                     self._open_then_fail(t)
+            elif t - self.t_phase > 4.0 and self._travel < 0.005 and not self._held:
+                # 4 s of closing and the fingers never moved: the hand does not obey (the
+                # extensor's drift holds it open): re-zero
+                self.events.append((t, "re-zero", "CLOSE: does not close"))
+                self._go_rezero(t, ph)
+                ph = Phase.REZERO
             elif t - self.t_phase > 4.0:
                 # closed a long time without noticing anything: give up this attempt
                 self.events.append((t, "verdict", "nothing noticed"))
@@ -661,6 +678,15 @@ class Policy:
     def _stop_here(self, pr: Proprioception, back: float = 0.0) -> None:
         self._seg = None
         self._target = np.asarray(pr.wrist_pos, float) - back * self._a
+
+    def _go_rezero(self, t: float, ph: Phase) -> None:
+        """Lift clear of the bins and go to the re-zero position (REZERO)."""
+        self._misbehave = self._unintended_m = self._silent_for = 0.0
+        self._open_for = self._opened_m = 0.0
+        self._after_rezero = ph
+        self._move(t, self._target + np.array([0.0, 0.0, 0.08]), self.p.reach_speed_m_s)
+        self._rezero_leg = 0
+        self._enter(Phase.REZERO, t)
 
     def _begin_close(self, t: float) -> None:
         self._seg = None
