@@ -6,7 +6,9 @@ Reads each folder's ``stats.json`` (written by ``myotact study``: group means an
 Welch entries) and ``run.json``; the paper's values are ``myotact.report.paper``'s.
 Prints, for the first folder, the per-metric table of the README (mean ± SE per group, Welch,
 Levene) and, for all folders, one row per study with every group mean ± SE, Levene's p of the
-score and whether each group difference has the paper's direction.
+score and whether each group difference has the paper's direction; with several folders, a
+summary: per metric, how many studies have the paper's direction and the direction of the mean
+difference over them, and how many have Levene p < 0.05 on the score.
 """
 import json
 import math
@@ -78,6 +80,28 @@ def main(dirs):
             cells.append(f"{ms:.{d}f}±{ss:.{d}f} | {mt:.{d}f}±{st_:.{d}f}")
         print(f"| {r['seed']} | " + " | ".join(cells) +
               f" | {r['levene_p']:.4f} | {r['same_direction']} / 5 |")
+    if len(rows) > 1:
+        summary(rows)
+
+
+def summary(rows):
+    """Over the studies: per metric, in how many the difference has the paper's direction,
+    and the direction of the mean difference over them; Levene p < 0.05 count."""
+    n = len(rows)
+    print(f"\nOver the {n} studies (difference = tactile − standard):\n")
+    print("| metric | paper difference | studies with the paper's direction | mean difference "
+          "over the studies | its direction |")
+    print("|---|---|---|---|---|")
+    for m, (ps, _, pt, _) in PAPER.items():
+        diffs = [r[m][1][0] - r[m][0][0] for r in rows]
+        want = float(pt) - float(ps)
+        same = sum(d * want > 0 for d in diffs)
+        mean = sum(diffs) / n
+        d = DIGITS[m]
+        print(f"| {LABEL[m]} | {want:+.{d}f} | {same} / {n} | {mean:+.{d}f} | "
+              f"{'as the paper' if mean * want > 0 else 'opposite'} |")
+    sig = sum(r["levene_p"] < 0.05 for r in rows)
+    print(f"\nLevene p < 0.05 on the score in {sig} of {n} studies.")
 
 
 if __name__ == "__main__":
