@@ -401,8 +401,8 @@ class Policy:
             ph = Phase.DONE
 
         # drift: hand moves although nothing is intended → re-zero
-        idle = ph in (Phase.START, Phase.REACH, Phase.APPROACH, Phase.BACKOFF, Phase.LIFT, Phase.TRANSPORT,
-                      Phase.LOWER, Phase.WAIT) and t - self._last_intent_t > 0.5
+        idle = ph in (Phase.START, Phase.REACH, Phase.APPROACH, Phase.BACKOFF, Phase.LIFT,
+                      Phase.TRANSPORT, Phase.LOWER, Phase.WAIT) and t - self._last_intent_t > 0.5
         if idle and abs(pr.finger_speed_m_s) > 0.01:
             self._misbehave += dt
         else:
