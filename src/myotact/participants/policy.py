@@ -166,6 +166,9 @@ _RIM_PATTERN = ((0.007, 0.0), (-0.007, 0.0), (0.0, 0.007), (0.0, -0.007), (0.007
 
 #: rest at the re-zero position before the re-zero (its window is the last 1 s of rest)
 _REZERO_REST_S = 1.5
+#: re-zeros per trial at most (a hand that misbehaves again right after two is not drift the
+#: participant can fix by re-zeroing: they carry on)
+_MAX_REZEROS = 2
 
 
 def _min_jerk(s: float) -> float:
@@ -435,6 +438,10 @@ class Policy:
         # the hand moving by itself: for ``misbehave_s``, or by 4 cm of finger travel (a whole
         # closure takes 0.35 s at full speed and is heard; two 60 ms reflex pulses are 3.6 cm)
         moving = self._misbehave > p.misbehave_s or self._unintended_m > 0.04
+        # a re-zero that did not make the hand obey is not asked again in the same trial for a
+        # sluggish hand (the person carries on, trying again), and at most twice in all
+        stuck = stuck and self.rezeros == 0
+        moving = moving and self.rezeros < _MAX_REZEROS
         if (moving or stuck) and ph not in (Phase.REZERO, Phase.DONE) and not self._held:
             why = ("moves by itself" if moving else
                    "does not close" if ph == Phase.CLOSE else "does not open")
@@ -548,7 +555,8 @@ class Policy:
                     self._open_then_fail(t)
                 else:
                     self._open_then_fail(t)
-            elif t - self.t_phase > 4.0 and self._travel < 0.005 and not self._held:
+            elif (t - self.t_phase > 4.0 and self._travel < 0.005 and not self._held
+                  and self.rezeros == 0):
                 # 4 s of closing and the fingers never moved: the hand does not obey (the
                 # extensor's drift holds it open): re-zero
                 self.events.append((t, "re-zero", "CLOSE: does not close"))
