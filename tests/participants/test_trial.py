@@ -23,10 +23,14 @@ def make(condition, seed=0, **policy):
     return Participant(dataclasses.replace(par, policy=dataclasses.replace(par.policy, **policy)))
 
 
-def run(p, condition=None, seed=0, limit_s=30.0, rng_seed=1):
+def run(p, condition=None, seed=0, limit_s=30.0, rng_seed=1, drift_floor=None):
+    """One trial after calibration; ``drift_floor`` (flexor, extensor; fraction of MVC): the
+    electrode drift floor set after the calibration."""
     cfg = Config.default()
     cal = calibrate_participant(p, cfg)
     cfg = cfg.replace(calibration=cal.as_config_section())
+    if drift_floor is not None:
+        p.emg.drift_floor[:] = drift_floor
     bench = Bench(cfg, seed=seed)
     ctrl = Controller(cfg, condition or p.condition)
     return run_trial(p, bench, ctrl, limit_s=limit_s, rng=np.random.default_rng(rng_seed))
@@ -136,14 +140,7 @@ def test_a_hand_closed_by_drift_is_noticed_and_re_zeroed():
     60 % of MVC after calibration): the participant hears the hand close by itself, or finds
     that it does not open, goes to re-zero, and the hand obeys again (a session-3 finding: a
     hand stuck closed was never re-zeroed, and the participant failed every later trial)."""
-    p = make("tactile", 0, **SKILLED)
-    cfg = Config.default()
-    cal = calibrate_participant(p, cfg)
-    cfg = cfg.replace(calibration=cal.as_config_section())
-    p.emg.drift_floor[:] = [0.6, 0.0]
-    bench = Bench(cfg, seed=0)
-    ctrl = Controller(cfg, "tactile")
-    r = run_trial(p, bench, ctrl, limit_s=20.0, rng=np.random.default_rng(1))
+    r = run(make("tactile", 0, **SKILLED), limit_s=20.0, drift_floor=[0.6, 0.0])
     assert r.rezeros >= 1, r.extra["events"][:10]
     t_detect = next(t for t, ev, _ in r.extra["events"] if ev == "re-zero")
     t_back = next(t for t, ph in r.extra["phases"] if t > t_detect and ph != Phase.REZERO)
@@ -160,13 +157,7 @@ def test_a_hand_closed_by_drift_is_noticed_and_re_zeroed():
 def test_a_hand_held_open_by_drift_is_noticed_and_re_zeroed():
     """The extensor's drift outweighing the flexor: closing gives no command at all (the motor
     stays silent), which the participant notices and re-zeroes; then the hand closes."""
-    p = make("standard", 0, **SKILLED)
-    cfg = Config.default()
-    cal = calibrate_participant(p, cfg)
-    cfg = cfg.replace(calibration=cal.as_config_section())
-    p.emg.drift_floor[:] = [0.0, 0.8]
-    r = run_trial(p, Bench(cfg, seed=0), Controller(cfg, "standard"), limit_s=30.0,
-                  rng=np.random.default_rng(1))
+    r = run(make("standard", 0, **SKILLED), limit_s=30.0, drift_floor=[0.0, 0.8])
     events = r.extra["events"]
     assert r.rezeros >= 1, events[:10]
     t_detect, _, why = next(e for e in events if e[1] == "re-zero")

@@ -100,27 +100,25 @@ def test_interrupted_study_resumes_with_the_same_results(tmp_path):
     assert bad.exit_code != 0 and "P01.h5" in bad.output
 
 
+def _stat(d):
+    """(state, parent pid) of the process whose /proc directory is ``d``, or None."""
+    try:
+        stat = (d / "stat").read_text()
+    except OSError:
+        return None
+    fields = stat[stat.rindex(")") + 2:].split()
+    return fields[0], int(fields[1])
+
+
 def _children(pid):
     """Pids of the live processes whose parent is ``pid`` (Linux /proc)."""
-    out = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                stat = (d / "stat").read_text()
-            except OSError:
-                continue
-            fields = stat[stat.rindex(")") + 2:].split()
-            if int(fields[1]) == pid and fields[0] != "Z":
-                out.append(int(d.name))
-    return out
+    return [int(d.name) for d in Path("/proc").iterdir() if d.name.isdigit()
+            and (st := _stat(d)) is not None and st[1] == pid and st[0] != "Z"]
 
 
 def _alive(pid):
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat[stat.rindex(")") + 2:].split()[0] != "Z"
+    st = _stat(Path(f"/proc/{pid}"))
+    return st is not None and st[0] != "Z"
 
 
 @needs_sim

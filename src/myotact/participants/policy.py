@@ -229,6 +229,8 @@ class Policy:
         self._opened_m = 0.0            # finger travel (opening) heard during it
         self._silent_for = 0.0          # time the motor stayed silent although one closes
         self._stall_t = -1.0
+        self._opening_until = -1.0      # an intended opening runs until then
+        self._rest_from = 0.0           # arrival at the re-zero position
         self._held = False
         self._load_ref = None
         self._after_rezero = Phase.START
@@ -421,7 +423,7 @@ class Policy:
         # motor should at least run.
         # Neither for ``misbehave_s`` is a hand that does not obey: the other channel's
         # drift outweighs the intended one (S_f − S_x of the wrong sign)
-        opening = ph in (Phase.BACKOFF, Phase.ADJUST) and getattr(self, "_opening_until", -1.0) > t
+        opening = ph in (Phase.BACKOFF, Phase.ADJUST) and self._opening_until > t
         if opening:
             self._open_for += dt
             self._opened_m += max(0.0, -pr.finger_speed_m_s) * dt
@@ -454,7 +456,7 @@ class Policy:
             if t >= p.start_delay_s:
                 self._start_attempt(t)
         elif ph == Phase.REACH:
-            if getattr(self, "_opening_until", -1.0) > t:
+            if self._opening_until > t:
                 s_x = p.open_s            # the hand closed by itself before a re-zero: open it
             if done:
                 goal = self._approach_goal() + p.overshoot_m * self._a
@@ -572,9 +574,9 @@ class Policy:
             elif done:
                 self._begin_close(t)
         elif ph == Phase.BACKOFF:
-            if getattr(self, "_opening_until", -1.0) > t:
+            if self._opening_until > t:
                 s_x = p.open_s
-            if done and getattr(self, "_opening_until", -1.0) <= t:
+            if done and self._opening_until <= t:
                 self._start_attempt(t)
         elif ph in (Phase.LIFT, Phase.TRANSPORT):
             if self._lost(pr, tp, t):
@@ -689,8 +691,7 @@ class Policy:
 
     def _go_rezero(self, t: float, ph: Phase) -> None:
         """Lift clear of the bins and go to the re-zero position (REZERO)."""
-        self._misbehave = self._unintended_m = self._silent_for = 0.0
-        self._open_for = self._opened_m = 0.0
+        self._misbehave = self._unintended_m = 0.0     # (the other timers reset themselves)
         self._after_rezero = ph
         self._move(t, self._target + np.array([0.0, 0.0, 0.08]), self.p.reach_speed_m_s)
         self._rezero_leg = 0
