@@ -169,6 +169,13 @@ _REZERO_REST_S = 1.5
 #: re-zeros per trial at most (a hand that misbehaves again right after two is not drift the
 #: participant can fix by re-zeroing: they carry on)
 _MAX_REZEROS = 2
+#: a lift that the arm feels resisted by more than this (N, downward at the wrist) is caught on
+#: something fixed (the hand closed on a bin wall or the plate's edge): a lift of the 100 g
+#: cylinder pulls 1–3.5 N, a closed hand pulling at a bin reaches 80 N within 1 s
+_STUCK_FORCE_N = 8.0
+#: and the next grasps of the trial are made this much higher (m; the object stands 4.4 cm
+#: above the start bin's rim, the practised grasp clears the rim by 7 mm)
+_STUCK_RAISE_M = 0.015
 
 
 def _min_jerk(s: float) -> float:
@@ -579,7 +586,16 @@ class Policy:
             if done and self._opening_until <= t:
                 self._start_attempt(t)
         elif ph in (Phase.LIFT, Phase.TRANSPORT):
-            if self._lost(pr, tp, t):
+            fz = float(pr.wrist_force_n[2]) if len(pr.wrist_force_n) > 2 else 0.0
+            if ph == Phase.LIFT and -fz > _STUCK_FORCE_N:
+                # the arm cannot lift what the hand holds: it is not the object but the bin
+                # (the fingers closed on its walls, too low): let go, search on, higher
+                self.events.append((t, "stuck", f"LIFT: held fast ({-fz:.0f} N)"))
+                self._held = False
+                self.belief = self.belief + np.array([0.0, 0.0, _STUCK_RAISE_M])
+                self._stop_here(pr)
+                self._open_then_fail(t)
+            elif self._lost(pr, tp, t):
                 self.events.append((t, "drop felt", ph.name))
                 self._held = False
                 self._after_drop(t)
