@@ -166,3 +166,25 @@ def test_a_hand_held_open_by_drift_is_noticed_and_re_zeroed():
     after = r.t > t_back
     assert np.percentile(r.signals["s_extensor"][after], 50) < 0.05
     assert r.signals["aperture"][after].min() < 0.04     # it closes again
+
+
+def test_a_grasp_on_the_bin_is_felt_held_fast_and_made_again_higher():
+    """A participant who remembers the object 1.5 cm too low closes the hand on the start bin's
+    walls; the lift is held fast (the arm feels the bin, not a 100 g object), so they let go
+    and grasp again higher, and the object comes out of the bin. Before this rule (session 4)
+    the same participant pulled on the bin with up to 80 N, 'felt the drop' when the fingers
+    slid off, and grasped the bin again at the same height for the whole trial (score 0)."""
+    p = make("standard", 0, **SKILLED)
+    p.aim_correction = np.array([0.0, 0.0, -0.015])
+    r = run(p, limit_s=20.0)
+    events = r.extra["events"]
+    t_stuck = next((t for t, ev, _ in events if ev == "stuck"), None)
+    assert t_stuck is not None, events[:8]
+    grasps = r.extra["grasps"]
+    first = next(g for g in grasps if g[0] < t_stuck)
+    later = [g for g in grasps if g[0] > t_stuck]
+    assert later, events
+    assert later[0][2][2] > first[2][2] + 0.01          # grasped again, at least 1 cm higher
+    opened = r.t[(r.t > t_stuck) & (r.signals["u_open"] > 0)]
+    assert opened.size and opened[0] - t_stuck < 0.5    # let go at once
+    assert r.score >= 1 / 3                              # and lifted it out of the start bin
