@@ -337,3 +337,21 @@ def test_proportional_grip_option_stalls_at_a_force_proportional_to_the_command(
     f_hard = b.truth().pressure_force_n
     hold(b, 0.5, motor=0.2)
     assert abs(b.truth().pressure_force_n - f_hard) < 0.05 * f_hard
+
+
+def test_the_object_is_heard_when_it_falls_off_the_table():
+    """``proprioception().object_fell``: the clatter of the cylinder on the floor, the one cue a
+    person has that it fell out of reach; silent while it stands in its bin."""
+    with Bench(quiet()) as b:
+        b.step(200)
+        assert not b.proprioception().object_fell
+        # place it in the air beside the table (2.5 m out, beyond any table edge) and drop it
+        q = b.model.joint("cylinder_free").qposadr[0]
+        b.data.qpos[q:q + 3] = [2.5, 0.0, b.geometry.table_top_z + 0.05]
+        heard = []
+        for _ in range(100):
+            b.step(10)
+            heard.append(b.proprioception().object_fell)
+        assert not heard[0] and heard[-1]
+        # heard once 20 cm below the table top: a free fall of 0.25 m, sqrt(2·0.25/g) = 0.226 s
+        assert (heard.index(True) + 1) * 0.01 == pytest.approx(math.sqrt(2 * 0.25 / G), abs=0.011)

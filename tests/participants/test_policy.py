@@ -55,3 +55,27 @@ def test_nothing_learned_with_vision_or_without_a_carried_grasp():
     p.begin_trial(KNOW, np.random.default_rng(1), 1)
     p.end_trial(success=True)                    # no grasp carried to the set-down
     np.testing.assert_array_equal(p.aim_correction, np.zeros(3))
+
+
+def test_hearing_the_object_fall_ends_the_search():
+    """The cylinder's clatter on the floor tells the participant it is out of reach: they let
+    go (extensor on for ``open_time_s``, flexor off), lift the hand clear and search no more."""
+    from myotact.participants.policy import Phase, Proprioception
+    p = person("tactile")
+    p.begin_trial(KNOW, np.random.default_rng(1), 0)
+    pol = p.policy
+    z0 = pol._target[2]
+
+    def at(t, fell):
+        return Proprioception(t, pol._target.copy(), np.zeros(3), 0.0, False, heard_fall=fell)
+
+    for i in range(50):                                   # 0.5 s of the trial as usual
+        pol.step(at(0.01 * i, False), None, False)
+    assert pol.phase != Phase.DONE
+    acts = [pol.step(at(0.5 + 0.01 * i, True), None, False) for i in range(300)]
+    assert pol.phase == Phase.DONE
+    assert [e for e in pol.events if e[1] == "heard it fall"]
+    opening = [a.extensor for a in acts[: int(pol.p.open_time_s / 0.01) - 1]]
+    assert min(opening) > 0 and max(a.flexor for a in acts) == 0.0
+    assert all(a.extensor == 0.0 for a in acts[int(pol.p.open_time_s / 0.01) + 2:])
+    assert acts[-1].wrist_pos[2] > z0 + 0.07              # lifted clear, and stays there

@@ -69,6 +69,7 @@ class BenchProprioception:
     finger_speed_m_s: float       # fingertip speed, + closing (the motor's sound)
     motor_sound: float            # |finger speed| / speed at full command, 0..1
     stalled: bool                 # motor driven, fingers (almost) not moving
+    object_fell: bool = False     # the object's clatter on the floor (it fell off the table)
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,6 +148,9 @@ class Bench:
         self._plate_cells = np.array([m.geom(f"load_cell_{i}").pos[:2] for i in range(1, 5)]) \
             - m.body("force_plate").pos[:2]
         self.geometry = self._make_geometry()
+        # the object is heard hitting the floor once it is this far below the table top (a
+        # 100 g aluminium cylinder falling 75 cm: a loud clatter, the only cue it is gone)
+        self._floor_sound_z = float(self.geometry.table_top_z) - 0.2
         # sensor model constants, as Python floats for the per-tick path
         self._sup = cfg.supply_v
         self._rref = cfg.r_ref_ohm
@@ -424,6 +428,7 @@ class Bench:
             finger_speed_m_s=speed,
             motor_sound=sound,
             stalled=stalled,
+            object_fell=bool(sd[self._i_opos + 2] < self._floor_sound_z),
         )
 
     def contacts(self) -> list[TrueContact]:

@@ -80,6 +80,7 @@ class Proprioception:
     wrist_force_n: np.ndarray      # resistance felt at the wrist (weld force), N
     finger_speed_m_s: float        # motor sound: the fingers' speed (signed, + closing)
     stalled: bool                  # motor driven but fingers not moving
+    heard_fall: bool = False       # heard the object hit the floor (it fell off the table)
 
 
 @dataclass(slots=True)
@@ -411,6 +412,15 @@ class Policy:
         if trial_over:
             self._enter(Phase.DONE, t)
             ph = Phase.DONE
+        elif pr.heard_fall and ph != Phase.DONE:
+            # the object hit the floor: out of reach for the rest of the trial (the
+            # experimenter puts it back for the next one); let go, lift the hand clear, rest
+            self.events.append((t, "heard it fall", ph.name))
+            self._held = False
+            self._opening_until = t + p.open_time_s
+            self._move(t, self._target + np.array([0.0, 0.0, 0.08]), p.reach_speed_m_s)
+            self._enter(Phase.DONE, t)
+            ph = Phase.DONE
 
         # drift: hand moves although nothing is intended → re-zero
         idle = ph in (Phase.START, Phase.REACH, Phase.APPROACH, Phase.BACKOFF, Phase.LIFT,
@@ -575,6 +585,9 @@ class Policy:
                 # closed a long time without noticing anything: give up this attempt
                 self.events.append((t, "verdict", "nothing noticed"))
                 self._open_then_fail(t)
+        elif ph == Phase.DONE:
+            if self._opening_until > t:
+                s_x = p.open_s
         elif ph == Phase.ADJUST:
             if self._opening_until > t:
                 s_x = p.open_s

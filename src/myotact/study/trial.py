@@ -96,7 +96,8 @@ def _proprio(raw, t: float):
                             default=np.zeros(3)), float)
     speed = float(_get(raw, "finger_speed_m_s", "motor_sound", "finger_speed", default=0.0))
     stall = bool(_get(raw, "stalled", "stall", default=False))
-    return Proprioception(t, pos, force, speed, stall)
+    fell = bool(_get(raw, "object_fell", default=False))
+    return Proprioception(t, pos, force, speed, stall, fell)
 
 
 def calibrate_participant(participant, config, window_s: float | None = None,
