@@ -79,3 +79,28 @@ def test_hearing_the_object_fall_ends_the_search():
     assert min(opening) > 0 and max(a.flexor for a in acts) == 0.0
     assert all(a.extensor == 0.0 for a in acts[int(pol.p.open_time_s / 0.01) + 2:])
     assert acts[-1].wrist_pos[2] > z0 + 0.07              # lifted clear, and stays there
+
+
+def test_a_hand_heard_closing_by_itself_while_open_is_opened_again():
+    """During the reach nothing is intended; the motor heard closing (a reflex pulse answering
+    a bump of the thumb pad, or drift) is answered after the reaction time by an opening
+    command for ``_REOPEN_S`` — which also disarms the slip detector — and nothing else."""
+    from myotact.participants.policy import _REOPEN_S, Phase, Proprioception
+    p = person("tactile")
+    p.begin_trial(KNOW, np.random.default_rng(1), 0)
+    pol = p.policy
+
+    def at(t, speed):
+        return Proprioception(t, pol._target.copy(), np.zeros(3), speed, False)
+
+    acts = [pol.step(at(0.01 * i, 0.0), None, False) for i in range(150)]
+    assert pol.phase in (Phase.START, Phase.REACH) and max(a.extensor for a in acts) == 0.0
+    t0 = 1.5
+    heard = [pol.step(at(t0 + 0.01 * i, 0.3 if i < 6 else 0.0), None, False) for i in range(100)]
+    opened = [i for i, a in enumerate(heard) if a.extensor > 0]
+    assert opened, pol.events
+    first = opened[0] * 0.01
+    assert first == pytest.approx(pol._reaction, abs=0.02)      # after the reaction time
+    assert len(opened) * 0.01 == pytest.approx(_REOPEN_S, abs=0.02)
+    assert max(a.flexor for a in heard) == 0.0
+    assert [e for e in pol.events if e[1] == "twitch"]

@@ -179,6 +179,13 @@ _STUCK_FORCE_N = 8.0
 _STUCK_RAISE_M = 0.015
 
 
+#: phases in which the hand is meant to be open and still (a closing heard then is a twitch)
+_OPEN_PHASES = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.PROBE, Phase.WAIT))
+#: how long the participant opens a hand heard twitching shut (s; a 60 ms reflex pulse closes
+#: it by 1.8 cm, which opening at open_s undoes in about 0.1–0.2 s)
+_REOPEN_S = 0.4
+
+
 def _min_jerk(s: float) -> float:
     s = min(1.0, max(0.0, s))
     return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
@@ -238,6 +245,8 @@ class Policy:
         self._silent_for = 0.0          # time the motor stayed silent although one closes
         self._stall_t = -1.0
         self._opening_until = -1.0      # an intended opening runs until then
+        self._twitch_t = -1.0           # the hand heard closing by itself (while open) since
+        self._reopen_until = -1.0       # ... and opened again until then
         self._rest_from = 0.0           # arrival at the re-zero position
         self._held = False
         self._load_ref = None
@@ -435,6 +444,21 @@ class Policy:
             self._unintended_m += abs(pr.finger_speed_m_s) * dt
         else:
             self._unintended_m = max(0.0, self._unintended_m - 0.01 * dt)
+        # the open hand heard closing although nothing is intended (a twitch: with the
+        # reflexes, a bump of the thumb pad is taken for a slip and answered by a closing
+        # pulse, and the next bump by the next): after a reaction time, open it again — the
+        # opening command also disarms the slip detector (SYSTEM.md §9 step 5)
+        open_idle = (ph in _OPEN_PHASES and not self._held and self._reopen_until <= t
+                     and t - self._last_intent_t > 0.3)
+        if open_idle and pr.finger_speed_m_s > 0.02 and self._twitch_t < 0:
+            self._twitch_t = t
+        elif not open_idle and self._reopen_until <= t:
+            self._twitch_t = -1.0
+        if self._twitch_t >= 0 and t - self._twitch_t >= self._reaction:
+            self.events.append((t, "twitch", f"{ph.name}: hand closing by itself, opened"))
+            self._twitch_t = -1.0
+            self._reopen_until = t + _REOPEN_S
+        reopen = self._reopen_until > t and ph in _OPEN_PHASES
         # the motor against the intent: opening a hand one has just closed (by ≥ 2 cm), it
         # should open at all (the envelope takes ~0.4 s to rise); closing an open hand, the
         # motor should at least run.
@@ -697,6 +721,8 @@ class Policy:
                 self._start_attempt(t)
                 self._opening_until = t + 0.2 + p.open_time_s   # (after the re-zero's tick)
 
+        if reopen and s_f == 0.0:
+            s_x = max(s_x, p.open_s)
         if s_f > 0 or s_x > 0:
             self._last_intent_t = t
             noise = 1.0 + p.command_cv * self.rng.standard_normal()
