@@ -96,7 +96,12 @@ def test_a_hand_heard_closing_by_itself_while_open_is_opened_again():
     acts = [pol.step(at(0.01 * i, 0.0), None, False) for i in range(150)]
     assert pol.phase in (Phase.START, Phase.REACH) and max(a.extensor for a in acts) == 0.0
     t0 = 1.5
-    heard = [pol.step(at(t0 + 0.01 * i, 0.3 if i < 6 else 0.0), None, False) for i in range(100)]
+    # three 60 ms pulses 0.1 s apart (5.4 cm of finger travel: more than the 4 cm that is a
+    # hand "moving by itself"), then quiet: a twitch, answered by opening, not a re-zero
+    burst = {i for k in range(3) for i in range(10 * k, 10 * k + 6)}
+    heard = [pol.step(at(t0 + 0.01 * i, 0.3 if i in burst else 0.0), None, False)
+             for i in range(100)]
+    assert pol.phase != Phase.REZERO and pol.rezeros == 0
     opened = [i for i, a in enumerate(heard) if a.extensor > 0]
     assert opened, pol.events
     first = opened[0] * 0.01
@@ -104,3 +109,23 @@ def test_a_hand_heard_closing_by_itself_while_open_is_opened_again():
     assert len(opened) * 0.01 == pytest.approx(_REOPEN_S, abs=0.02)
     assert max(a.flexor for a in heard) == 0.0
     assert [e for e in pol.events if e[1] == "twitch"]
+
+
+
+def test_a_hand_that_keeps_closing_after_being_opened_is_re_zeroed():
+    """Drift, not a bump: the hand heard creeping shut again right after it was opened."""
+    from myotact.participants.policy import Phase, Proprioception
+    p = person("standard")
+    p.begin_trial(KNOW, np.random.default_rng(1), 0)
+    pol = p.policy
+    for i in range(150):
+        pol.step(Proprioception(0.01 * i, pol._target.copy(), np.zeros(3), 0.0, False), None,
+                 False)
+    for i in range(300):                             # 3 s of creeping at 3 cm/s
+        pol.step(Proprioception(1.5 + 0.01 * i, pol._target.copy(), np.zeros(3), 0.03, False),
+                 None, False)
+        if pol.phase == Phase.REZERO:
+            break
+    assert pol.phase == Phase.REZERO, pol.events
+    assert len([e for e in pol.events if e[1] == "twitch"]) >= 1
+    assert 0.01 * i < 2.5                            # within 2.5 s

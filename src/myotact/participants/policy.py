@@ -184,6 +184,8 @@ _OPEN_PHASES = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.PROBE,
 #: how long the participant opens a hand heard twitching shut (s; a 60 ms reflex pulse closes
 #: it by 1.8 cm, which opening at open_s undoes in about 0.1–0.2 s)
 _REOPEN_S = 0.4
+#: a twitch within this long after the last reopening ended is the hand's own (drift): re-zero
+_TWITCH_AGAIN_S = 2.0
 
 
 def _min_jerk(s: float) -> float:
@@ -454,10 +456,15 @@ class Policy:
             self._twitch_t = t
         elif not open_idle and self._reopen_until <= t:
             self._twitch_t = -1.0
+        twitch_again = False
         if self._twitch_t >= 0 and t - self._twitch_t >= self._reaction:
+            # a second twitch soon after the last one was opened is not a bump: the hand
+            # closes by itself (drift), which a re-zero fixes
+            twitch_again = t - self._reopen_until < _TWITCH_AGAIN_S
             self.events.append((t, "twitch", f"{ph.name}: hand closing by itself, opened"))
             self._twitch_t = -1.0
             self._reopen_until = t + _REOPEN_S
+            self._unintended_m = 0.0
         reopen = self._reopen_until > t and ph in _OPEN_PHASES
         # the motor against the intent: opening a hand one has just closed (by ≥ 2 cm), it
         # should open at all (the envelope takes ~0.4 s to rise); closing an open hand, the
@@ -480,7 +487,11 @@ class Policy:
                  or self._silent_for > p.misbehave_s)
         # the hand moving by itself: for ``misbehave_s``, or by 4 cm of finger travel (a whole
         # closure takes 0.35 s at full speed and is heard; two 60 ms reflex pulses are 3.6 cm)
-        moving = self._misbehave > p.misbehave_s or self._unintended_m > 0.04
+        # (not while a twitch is being answered: the travel of reflex pulses before the
+        # participant reacts is not the hand's own)
+        answering = self._twitch_t >= 0 or self._reopen_until > t
+        moving = (self._misbehave > p.misbehave_s or twitch_again
+                  or (self._unintended_m > 0.04 and not answering))
         # a re-zero that did not make the hand obey is not asked again in the same trial for a
         # sluggish hand (the person carries on, trying again), and at most twice in all
         stuck = stuck and self.rezeros == 0
