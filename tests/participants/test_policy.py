@@ -129,3 +129,18 @@ def test_a_hand_that_keeps_closing_after_being_opened_is_re_zeroed():
     assert pol.phase == Phase.REZERO, pol.events
     assert len([e for e in pol.events if e[1] == "twitch"]) >= 1
     assert 0.01 * i < 2.5                            # within 2.5 s
+
+
+def test_a_first_twitch_early_in_the_trial_is_not_taken_for_drift():
+    """The first twitch of a trial, 0.5 s in, is opened, not re-zeroed (a bug of the first
+    version: the 'last reopening' started at t = −1 s, so any twitch before 1 s was a second)."""
+    from myotact.participants.policy import Phase, Proprioception
+    p = person("tactile")
+    p.begin_trial(KNOW, np.random.default_rng(1), 0)
+    pol = p.policy
+    for i in range(100):
+        speed = 0.3 if 50 <= i < 56 else 0.0
+        pol.step(Proprioception(0.01 * i, pol._target.copy(), np.zeros(3), speed, False), None,
+                 False)
+    assert pol.rezeros == 0 and pol.phase != Phase.REZERO, pol.events
+    assert [e for e in pol.events if e[1] == "twitch"]

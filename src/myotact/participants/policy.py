@@ -248,7 +248,7 @@ class Policy:
         self._stall_t = -1.0
         self._opening_until = -1.0      # an intended opening runs until then
         self._twitch_t = -1.0           # the hand heard closing by itself (while open) since
-        self._reopen_until = -1.0       # ... and opened again until then
+        self._reopen_until = -math.inf  # ... and opened again until then
         self._rest_from = 0.0           # arrival at the re-zero position
         self._held = False
         self._load_ref = None
