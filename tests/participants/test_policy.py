@@ -99,8 +99,10 @@ def test_a_hand_heard_closing_by_itself_while_open_is_opened_again():
     # three 60 ms pulses 0.1 s apart (5.4 cm of finger travel: more than the 4 cm that is a
     # hand "moving by itself"), then quiet: a twitch, answered by opening, not a re-zero
     burst = {i for k in range(3) for i in range(10 * k, 10 * k + 6)}
-    heard = [pol.step(at(t0 + 0.01 * i, 0.3 if i in burst else 0.0), None, False)
-             for i in range(100)]
+    heard, speed = [], 0.0
+    for i in range(100):
+        speed = 0.3 if i in burst else (-0.1 if heard and heard[-1].extensor > 0 else 0.0)
+        heard.append(pol.step(at(t0 + 0.01 * i, speed), None, False))
     assert pol.phase != Phase.REZERO and pol.rezeros == 0
     opened = [i for i, a in enumerate(heard) if a.extensor > 0]
     assert opened, pol.events

@@ -186,6 +186,9 @@ _OPEN_PHASES = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.PROBE,
 _REOPEN_S = 0.4
 #: a twitch within this long after the last reopening ended is the hand's own (drift): re-zero
 _TWITCH_AGAIN_S = 2.0
+#: a reopening not heard opening the fingers goes on at most this long (the "does not open"
+#: rule re-zeroes a hand held shut by drift before)
+_REOPEN_MAX_S = 2.0
 
 
 def _min_jerk(s: float) -> float:
@@ -249,6 +252,7 @@ class Policy:
         self._opening_until = -1.0      # an intended opening runs until then
         self._twitch_t = -1.0           # the hand heard closing by itself (while open) since
         self._reopen_until = -math.inf  # ... and opened again until then
+        self._reopen_cap = -math.inf    # (at most until then)
         self._rest_from = 0.0           # arrival at the re-zero position
         self._held = False
         self._load_ref = None
@@ -464,14 +468,19 @@ class Policy:
             self.events.append((t, "twitch", f"{ph.name}: hand closing by itself, opened"))
             self._twitch_t = -1.0
             self._reopen_until = t + _REOPEN_S
+            self._reopen_cap = t + _REOPEN_MAX_S
             self._unintended_m = 0.0
+        if (ph in _OPEN_PHASES and self._reopen_until <= t < self._reopen_cap
+                and self._open_for > 0 and self._opened_m < 0.005):
+            # not heard opening yet: keep opening (until "does not open" below)
+            self._reopen_until = t + p.period_s
         reopen = self._reopen_until > t and ph in _OPEN_PHASES
         # the motor against the intent: opening a hand one has just closed (by ≥ 2 cm), it
         # should open at all (the envelope takes ~0.4 s to rise); closing an open hand, the
         # motor should at least run.
         # Neither for ``misbehave_s`` is a hand that does not obey: the other channel's
         # drift outweighs the intended one (S_f − S_x of the wrong sign)
-        opening = ph in (Phase.BACKOFF, Phase.ADJUST) and self._opening_until > t
+        opening = (ph in (Phase.BACKOFF, Phase.ADJUST) and self._opening_until > t) or reopen
         if opening:
             self._open_for += dt
             self._opened_m += max(0.0, -pr.finger_speed_m_s) * dt
