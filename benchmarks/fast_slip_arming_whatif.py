@@ -4,8 +4,8 @@
 
 SYSTEM.md §9 arms the detector in the first tick with ``pressure ≥ p_grasp_v``; a spike of a
 few ms (the thumb pad striking the object) therefore arms it. This script re-runs the
-detector's own core (:class:`myotact.control.reflex.SlipCore`, the candidate functions and
-the pressure filter of ``myotact.control``) on a study's recordings with the arming input
+detector's own core (``myotact.control.reflex._detect``, which :func:`detect_slips` runs) on
+a study's recordings with the arming input
 replaced by "p ≥ p_g for the last H ticks", and prints the fast-slip rate per group (mean of
 the participants' means, as the metric) for H = 1 (the product's rule), 10, 20 and 50 ms.
 It informs a specification decision; the product and its metric are unchanged.
@@ -23,33 +23,12 @@ HOLDS_MS = (1, 10, 20, 50)
 
 
 def fast_slips(p: np.ndarray, u_open: np.ndarray, cfg: Config, hold: int) -> int:
-    rc, dt, n = cfg.reflex, 0.001, p.size
-    grasp = p >= rc.p_grasp_v
+    """Fast slips of clean pressure ``p`` with arming by ``p ≥ p_g`` held for ``hold`` ticks."""
+    grasp = p >= cfg.reflex.p_grasp_v
     if hold > 1:
-        grasp = np.convolve(grasp.astype(int), np.ones(hold, int))[:n] >= hold
+        grasp = np.convolve(grasp.astype(int), np.ones(hold, int))[:p.size] >= hold
     opening = np.nan_to_num(np.asarray(u_open, float)) > 0
-    pf = R.PressureFilter(cfg.pressure, 1.0 / dt).process(p)
-    fast = np.zeros(n, bool)
-    fast[1:] = R.fast_candidate(pf[1:] - pf[:-1], dt, rc.q_fast_v_per_s)
-    w = R.ticks(rc.slow_window_s, dt)
-    slow = np.zeros(n, bool)
-    slow[w:] = R.slow_candidate(pf[w:] - pf[:-w], rc.p_slow_v)
-    cand = fast | slow
-    cand[0] = False
-    ev = np.where(opening, 0, np.where(grasp, 1, -1))
-    idx = np.flatnonzero(ev >= 0)
-    keep = np.ones(idx.size, bool)
-    keep[1:] = ev[idx][1:] != ev[idx][:-1]
-    change = np.zeros(n, bool)
-    change[idx[keep]] = True
-    core = R.SlipCore(R.ticks(rc.refractory_s, dt))
-    count = 0
-    for k in np.flatnonzero(change | cand).tolist():
-        if change[k]:
-            core.arm(bool(grasp[k]), bool(opening[k]))
-        if cand[k] and core.decide(k, bool(fast[k]), bool(slow[k])) == R.FAST_SLIP:
-            count += 1
-    return count
+    return int(R._detect(p, grasp, opening, cfg, 0.001).fast.size)
 
 
 def study(d: Path) -> None:

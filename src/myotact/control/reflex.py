@@ -149,8 +149,17 @@ def detect_slips(pressure, config: Config | None = None, *, u_open=None,
             raise ValueError(f"u_open has {uo.size} samples, pressure has {n}: expected the same")
         with np.errstate(invalid="ignore"):
             opening = uo > 0.0                      # NaN > 0 is False: counts as 0
+    return _detect(p, p >= rc.p_grasp_v, opening, cfg, dt)
+
+
+def _detect(p: np.ndarray, grasp: np.ndarray, opening: np.ndarray, cfg: Config,
+            dt: float) -> SlipEvents:
+    """The core of :func:`detect_slips` on clean pressure ``p`` with its arming inputs (the
+    grasp and the opening command per tick); ``benchmarks/fast_slip_arming_whatif.py`` feeds
+    it another grasp signal."""
+    rc: ReflexConfig = cfg.reflex
+    n = p.size
     pf = PressureFilter(cfg.pressure, 1.0 / dt).process(p)
-    grasp = p >= rc.p_grasp_v
     w = max(1, ticks(rc.slow_window_s, dt))
 
     fast = np.zeros(n, dtype=bool)
