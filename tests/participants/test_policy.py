@@ -16,6 +16,19 @@ def person(condition, seed=0):
     return p
 
 
+def started(condition):
+    """A person's policy at the start of a trial."""
+    p = person(condition)
+    p.begin_trial(KNOW, np.random.default_rng(1), 0)
+    return p.policy
+
+
+def felt(pol, t, speed=0.0, fell=False):
+    """Proprioception of a wrist where it is meant to be, the motor heard at ``speed``."""
+    from myotact.participants.policy import Proprioception
+    return Proprioception(t, pol._target.copy(), np.zeros(3), speed, False, heard_fall=fell)
+
+
 def test_search_goes_deeper_first():
     """After an empty closure the next position is deeper along the approach (the reach
     undershoots, the grasp window is narrow along the approach and wide sideways)."""
@@ -60,19 +73,13 @@ def test_nothing_learned_with_vision_or_without_a_carried_grasp():
 def test_hearing_the_object_fall_ends_the_search():
     """The cylinder's clatter on the floor tells the participant it is out of reach: they let
     go (extensor on for ``open_time_s``, flexor off), lift the hand clear and search no more."""
-    from myotact.participants.policy import Phase, Proprioception
-    p = person("tactile")
-    p.begin_trial(KNOW, np.random.default_rng(1), 0)
-    pol = p.policy
+    from myotact.participants.policy import Phase
+    pol = started("tactile")
     z0 = pol._target[2]
-
-    def at(t, fell):
-        return Proprioception(t, pol._target.copy(), np.zeros(3), 0.0, False, heard_fall=fell)
-
     for i in range(50):                                   # 0.5 s of the trial as usual
-        pol.step(at(0.01 * i, False), None, False)
+        pol.step(felt(pol, 0.01 * i), None, False)
     assert pol.phase != Phase.DONE
-    acts = [pol.step(at(0.5 + 0.01 * i, True), None, False) for i in range(300)]
+    acts = [pol.step(felt(pol, 0.5 + 0.01 * i, fell=True), None, False) for i in range(300)]
     assert pol.phase == Phase.DONE
     assert [e for e in pol.events if e[1] == "heard it fall"]
     opening = [a.extensor for a in acts[: int(pol.p.open_time_s / 0.01) - 1]]
@@ -85,15 +92,9 @@ def test_a_hand_heard_closing_by_itself_while_open_is_opened_again():
     """During the reach nothing is intended; the motor heard closing (a reflex pulse answering
     a bump of the thumb pad, or drift) is answered after the reaction time by an opening
     command for ``_REOPEN_S`` — which also disarms the slip detector — and nothing else."""
-    from myotact.participants.policy import _REOPEN_S, Phase, Proprioception
-    p = person("tactile")
-    p.begin_trial(KNOW, np.random.default_rng(1), 0)
-    pol = p.policy
-
-    def at(t, speed):
-        return Proprioception(t, pol._target.copy(), np.zeros(3), speed, False)
-
-    acts = [pol.step(at(0.01 * i, 0.0), None, False) for i in range(150)]
+    from myotact.participants.policy import _REOPEN_S, Phase
+    pol = started("tactile")
+    acts = [pol.step(felt(pol, 0.01 * i), None, False) for i in range(150)]
     assert pol.phase in (Phase.START, Phase.REACH) and max(a.extensor for a in acts) == 0.0
     t0 = 1.5
     # three 60 ms pulses 0.1 s apart (5.4 cm of finger travel: more than the 4 cm that is a
@@ -102,7 +103,7 @@ def test_a_hand_heard_closing_by_itself_while_open_is_opened_again():
     heard, speed = [], 0.0
     for i in range(100):
         speed = 0.3 if i in burst else (-0.1 if heard and heard[-1].extensor > 0 else 0.0)
-        heard.append(pol.step(at(t0 + 0.01 * i, speed), None, False))
+        heard.append(pol.step(felt(pol, t0 + 0.01 * i, speed), None, False))
     assert pol.phase != Phase.REZERO and pol.rezeros == 0
     opened = [i for i, a in enumerate(heard) if a.extensor > 0]
     assert opened, pol.events
@@ -113,19 +114,14 @@ def test_a_hand_heard_closing_by_itself_while_open_is_opened_again():
     assert [e for e in pol.events if e[1] == "twitch"]
 
 
-
 def test_a_hand_that_keeps_closing_after_being_opened_is_re_zeroed():
     """Drift, not a bump: the hand heard creeping shut again right after it was opened."""
-    from myotact.participants.policy import Phase, Proprioception
-    p = person("standard")
-    p.begin_trial(KNOW, np.random.default_rng(1), 0)
-    pol = p.policy
+    from myotact.participants.policy import Phase
+    pol = started("standard")
     for i in range(150):
-        pol.step(Proprioception(0.01 * i, pol._target.copy(), np.zeros(3), 0.0, False), None,
-                 False)
+        pol.step(felt(pol, 0.01 * i), None, False)
     for i in range(300):                             # 3 s of creeping at 3 cm/s
-        pol.step(Proprioception(1.5 + 0.01 * i, pol._target.copy(), np.zeros(3), 0.03, False),
-                 None, False)
+        pol.step(felt(pol, 1.5 + 0.01 * i, 0.03), None, False)
         if pol.phase == Phase.REZERO:
             break
     assert pol.phase == Phase.REZERO, pol.events
@@ -136,13 +132,9 @@ def test_a_hand_that_keeps_closing_after_being_opened_is_re_zeroed():
 def test_a_first_twitch_early_in_the_trial_is_not_taken_for_drift():
     """The first twitch of a trial, 0.5 s in, is opened, not re-zeroed (a bug of the first
     version: the 'last reopening' started at t = −1 s, so any twitch before 1 s was a second)."""
-    from myotact.participants.policy import Phase, Proprioception
-    p = person("tactile")
-    p.begin_trial(KNOW, np.random.default_rng(1), 0)
-    pol = p.policy
+    from myotact.participants.policy import Phase
+    pol = started("tactile")
     for i in range(100):
-        speed = 0.3 if 50 <= i < 56 else 0.0
-        pol.step(Proprioception(0.01 * i, pol._target.copy(), np.zeros(3), speed, False), None,
-                 False)
+        pol.step(felt(pol, 0.01 * i, 0.3 if 50 <= i < 56 else 0.0), None, False)
     assert pol.rezeros == 0 and pol.phase != Phase.REZERO, pol.events
     assert [e for e in pol.events if e[1] == "twitch"]

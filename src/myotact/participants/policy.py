@@ -191,6 +191,11 @@ _TWITCH_AGAIN_S = 2.0
 _REOPEN_MAX_S = 2.0
 
 
+def _wrist_fz(pr: Proprioception) -> float:
+    """The vertical pull felt at the wrist (N, − down: the hand's load on the arm)."""
+    return float(pr.wrist_force_n[2]) if len(pr.wrist_force_n) > 2 else 0.0
+
+
 def _min_jerk(s: float) -> float:
     s = min(1.0, max(0.0, s))
     return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
@@ -643,7 +648,7 @@ class Policy:
             if done and self._opening_until <= t:
                 self._start_attempt(t)
         elif ph in (Phase.LIFT, Phase.TRANSPORT):
-            fz = float(pr.wrist_force_n[2]) if len(pr.wrist_force_n) > 2 else 0.0
+            fz = _wrist_fz(pr)
             if ph == Phase.LIFT and -fz > _STUCK_FORCE_N:
                 # the arm cannot lift what the hand holds: it is not the object but the bin
                 # (the fingers closed on its walls, too low): let go, search on, higher
@@ -830,7 +835,7 @@ class Policy:
             return True
         if self.phase not in (Phase.LIFT, Phase.TRANSPORT):
             return False
-        fz = float(pr.wrist_force_n[2]) if len(pr.wrist_force_n) > 2 else 0.0
+        fz = _wrist_fz(pr)
         if self._load_ref is None:
             self._load_ref = [fz, fz, t]
             return False
