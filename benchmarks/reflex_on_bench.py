@@ -12,8 +12,9 @@ as the scripted motor command < 0:
    (motor −0.02) until the object slides out — a slow then fast slip;
 3. ``gentle lift + shake``: close until 3 N, lift, then jerk the wrist down and up (5 cm in
    80 ms) — the load changes that the anti-slip reflex exists for;
-4. the same jerks in closed loop with the Controller holding the motor (no voluntary command),
-   ``standard`` vs ``tactile``: does the anti-slip reflex keep the object?
+4. jerks of 8 cm after a 5 N grasp (about 5 N = 1.7 V after the lift, above p_g) in closed
+   loop with the Controller holding the motor (no voluntary command), ``standard`` vs
+   ``tactile``: does the anti-slip reflex keep the object?
 
 (Scenario 2 unloads by opening, which disarms the detector by design: no slip is expected.)
 
@@ -90,9 +91,10 @@ def min_jerk(start, target, duration_s):
         yield start + tau ** 3 * (10 - 15 * tau + 6 * tau * tau) * (target - start)
 
 
-def closed_loop_shake(cfg: Config, condition: str, seed: int, drop_m: float = 0.05,
-                      drop_s: float = 0.06):
-    """Grasp lightly (3 N, scripted), lift 10 cm, then hand the motor to the Controller with no
+def closed_loop_shake(cfg: Config, condition: str, seed: int, drop_m: float = 0.08,
+                      drop_s: float = 0.06, grasp_n: float = 5.0):
+    """Grasp lightly (``grasp_n``, scripted; the grasp must read above p_g, 2.5 N, for the
+    detector to be armed), lift 10 cm, then hand the motor to the Controller with no
     voluntary command (envelopes 0) and jerk the wrist down and up three times. Returns the
     object's final height above its start, the detections and the peak thumb force."""
     from myotact.control import Controller
@@ -103,7 +105,7 @@ def closed_loop_shake(cfg: Config, condition: str, seed: int, drop_m: float = 0.
     z0 = float(bench.truth().object_pos[2])
     scripted.move_wrist(bench, g.pregrasp_pos, speed_m_s=0.25, quat=g.hand_quat)
     scripted.move_wrist(bench, g.grasp_pos, speed_m_s=0.08, quat=g.hand_quat, settle_s=0.1)
-    scripted.close_until(bench, 3.0, motor=0.3)
+    scripted.close_until(bench, grasp_n, motor=0.3)
     scripted.hold(bench, 0.2)
     top = bench.data.mocap_pos[0] + [0, 0, 0.10]
     scripted.move_wrist(bench, top, speed_m_s=0.1, quat=g.hand_quat, settle_s=0.3)
@@ -198,7 +200,7 @@ def main() -> None:
         recs[name] = rec.arrays()
         describe(name, cfg, *recs[name])
         bench.close()
-    print("\nclosed loop, three 5 cm down-and-up jerks with a 3 N grasp, no voluntary command:")
+    print("\nclosed loop, three 8 cm down-and-up jerks with a 5 N grasp, no voluntary command:")
     for drop_s in (0.08, 0.06, 0.05):
         for condition in ("standard", "tactile"):
             held, fast, slow, peak = closed_loop_shake(cfg, condition, args.seed, drop_s=drop_s)

@@ -229,6 +229,10 @@ class BenchConfig:
     pressure_alpha: float = key(1.0, "1", "power-law exponent of R_s(F)", lo=0.05, hi=5.0)
     pressure_noise_v: float = key(0.004, "V", "SD of the pressure signal's white noise",
                                   lo=0.0, hi=1.0)
+    pressure_tau_s: float = key(0.005, "s", "the fabric stack's response: the sensor reads the "
+                                "pad force through a first-order lag of this time constant "
+                                "(10–90 % in 11 ms; textile piezoresistive sensors respond in "
+                                "12–40 ms); 0 = instantaneous", lo=0.0, hi=1.0)
     # contact-location strip
     strip_min_force_n: float = key(0.05, "N", "force that closes the strip's air gap; less reads "
                                    "as no contact (0 V)", lo=0.0, hi=10.0)

@@ -199,7 +199,8 @@ def test_contact_location_dorsal_matches_where_the_finger_touches(x_target, asse
 
 
 def test_pressure_volts_rise_monotonically_with_force(assert_healthy):
-    cfg = quiet()
+    """The static curve R_s(F) (the fabric's lag off: ``pressure_tau_s = 0``)."""
+    cfg = quiet(pressure_tau_s=0.0)
     b = Bench(cfg, seed=0)
     approach(b)
     pairs = []
@@ -355,3 +356,32 @@ def test_the_object_is_heard_when_it_falls_off_the_table():
         assert not heard[0] and heard[-1]
         # heard once 20 cm below the table top: a free fall of 0.25 m, sqrt(2·0.25/g) = 0.226 s
         assert (heard.index(True) + 1) * 0.01 == pytest.approx(math.sqrt(2 * 0.25 / G), abs=0.011)
+
+
+def test_the_fabric_stack_reads_the_pad_force_through_its_lag(assert_healthy):
+    """``pressure_tau_s``: the thumb sensor reads the pad force through a first-order lag.
+    Closing on the object at full speed, the first millisecond of contact is an impact of a few
+    newtons that the instantaneous curve reads as a spike above p_g; the fabric reads a fraction
+    of its force (1 − e^(−1 ms/τ) ≈ 18 % in the first ms with the default τ = 5 ms). Held, the
+    reading settles on the static curve within 5 τ."""
+    from myotact.bench.sensors import divider_volts
+    b = Bench(quiet(), seed=0)
+    approach(b)
+    read, static = [], []
+    for _ in range(400):
+        b.set_motor(1.0 if len(read) < 150 else 0.0)
+        b.step()
+        f = b.truth().pressure_force_n
+        read.append(b.sensor_volts()[0])
+        static.append(divider_volts(f))
+    read, static = np.array(read), np.array(static)
+    first = int(np.argmax(static > 0.1))
+    # the impact: above p_g (1 V) on the instantaneous curve for a few ms, 0.54 V as read
+    p_g = Config.default().reflex.p_grasp_v
+    assert static[first] > p_g and read[first:first + 10].max() < 0.6 * p_g
+    # never above the instantaneous reading's running maximum (a lag does not overshoot)
+    assert np.all(read <= np.maximum.accumulate(static) + 1e-9)
+    # after the closing stopped and the force settled: on the static curve
+    assert np.ptp(static[-100:]) < 0.02 and static[-1] > 1.0
+    assert read[-1] == pytest.approx(static[-1], abs=0.01)
+    assert_healthy(b)

@@ -157,7 +157,12 @@ class Bench:
         self._ropen = cfg.r_open_ohm
         self._r1n = cfg.r_1n_ohm
         self._alpha = cfg.pressure_alpha
+        # below this force R_s(F) is the open-circuit resistance
+        self._f_open = (cfg.r_1n_ohm / cfg.r_open_ohm) ** (1.0 / cfg.pressure_alpha)
         self._pn = cfg.pressure_noise_v
+        self._ptau = cfg.pressure_tau_s
+        self._pf = 0.0               # the force the fabric stack reads (lagged), N
+        self._pf_t = 0.0             # … at this simulation time
         self._cn = cfg.contact_noise_v
         self._fmin = max(cfg.strip_min_force_n, 1e-9)
         self._vlo = self.config.contact.v_lo
@@ -242,6 +247,8 @@ class Bench:
         mujoco.mj_step(m, d, 200)
         d.time = 0.0
         mujoco.mj_forward(m, d)
+        self._pf = float(self._sd[self._i_pressure])
+        self._pf_t = 0.0
 
     def set_wrist_target(self, pos, quat=None) -> None:
         """Move the arm: target pose of the wrist (m, world; quaternion w, x, y, z).
@@ -321,16 +328,22 @@ class Bench:
             self._noise = (self._rng.standard_normal(2 * _NOISE_BLOCK)).tolist()
             k = 0
         self._k = k + 1
-        # thumb pressure through the divider
+        # thumb pressure: the pad force through the fabric stack's lag, then the divider
+        f = float(sd[self._i_pressure])
+        if self._ptau > 0.0:
+            t = float(self.data.time)
+            if t != self._pf_t:
+                if t > self._pf_t:
+                    f = self._pf + (f - self._pf) * -math.expm1((self._pf_t - t) / self._ptau)
+                self._pf, self._pf_t = f, t
+            else:
+                f = self._pf
         if self._pfail:
             p = 0.0
         else:
-            f = float(sd[self._i_pressure])
             r_s = self._ropen
-            if f > 0.0:
-                r = self._r1n * f ** -self._alpha
-                if r < r_s:
-                    r_s = r
+            if f > self._f_open:
+                r_s = self._r1n * f ** -self._alpha
             p = self._adc(self._sup * self._rref / (self._rref + r_s)
                           + self._pn * self._noise[2 * k])
         # contact-location strip: force-weighted mean strip coordinate
@@ -491,6 +504,9 @@ class Bench:
             raise ValueError(f"state of shape {state.shape}: expected ({n},) from Bench.state()")
         mujoco.mj_setState(self.model, self.data, state, spec)
         mujoco.mj_forward(self.model, self.data)
+        # the fabric's lag starts settled at the restored force (it is not physics state)
+        self._pf = float(self._sd[self._i_pressure])
+        self._pf_t = float(self.data.time)
 
     def model_xml(self) -> str:
         """The complete, self-contained MJCF of the simulated scene (for the recording)."""
