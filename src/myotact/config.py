@@ -278,7 +278,12 @@ class ParticipantsConfig:
                                             lo=0.0, hi=1.0)
     offset_bias_per_10min: float = key(0.015, "1/(10 min)", "mean growth of the drift floor, "
                                        "fraction of MVC RMS per 10 min", lo=0.0, hi=1.0)
-    drift_sigma_log: float = key(0.8, "1", "between-subject σ of log drift rate", lo=0.0, hi=3.0)
+    drift_sigma_log: float = key(0.45, "1", "between-subject σ of log drift rate (the "
+                                 "published 1–3 % MVC per 10 min is its central 80 %)",
+                                 lo=0.0, hi=3.0)
+    drift_max_sd: float = key(2.0, "1", "the log drift rate's draw is truncated at ± this many σ "
+                              "(no participant drifts far outside the published range)",
+                              lo=0.0, hi=10.0)
     # vibrotactile perception (myotact.participants.perception)
     threshold_db_mean: float = key(-30.0, "dB", "detection threshold, dB re 0.5 A",
                                    lo=-80.0, hi=20.0)

@@ -61,7 +61,8 @@ class Population:
         c = self.cfg
         lg = lambda med, s: float(med * math.exp(rng.normal(0.0, s)))   # noqa: E731
         u = lambda lo, hi: float(rng.uniform(min(lo, hi), max(lo, hi)))  # noqa: E731
-        drift = math.exp(rng.normal(0.0, c.drift_sigma_log))
+        drift = math.exp(c.drift_sigma_log * float(np.clip(rng.standard_normal(),
+                                                            -c.drift_max_sd, c.drift_max_sd)))
         # a person-level amplitude (skin, subcutaneous fat) and a smaller per-site ratio
         person = lg(c.mvc_median_v, c.mvc_sigma_log * math.sqrt(0.85))
         site = c.mvc_sigma_log * math.sqrt(0.15)
