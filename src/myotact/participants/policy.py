@@ -189,11 +189,21 @@ _TWITCH_AGAIN_S = 2.0
 #: a reopening not heard opening the fingers goes on at most this long (the "does not open"
 #: rule re-zeroes a hand held shut by drift before)
 _REOPEN_MAX_S = 2.0
+#: a hand that does not answer the intended command: after this long without the fingers
+#: heard moving (s; the envelope takes ~0.3 s to rise), the person squeezes harder …
+_EFFORT_WAIT_S = 0.3
+#: … rising from the practised activation to a maximal contraction over this long (s)
+_EFFORT_RISE_S = 0.7
 
 
 def _wrist_fz(pr: Proprioception) -> float:
     """The vertical pull felt at the wrist (N, − down: the hand's load on the arm)."""
     return float(pr.wrist_force_n[2]) if len(pr.wrist_force_n) > 2 else 0.0
+
+
+def _ramp(unanswered_s: float) -> float:
+    """Extra effort (0..1) after ``unanswered_s`` of a command the hand did not answer."""
+    return min(1.0, max(0.0, (unanswered_s - _EFFORT_WAIT_S) / _EFFORT_RISE_S))
 
 
 def _min_jerk(s: float) -> float:
@@ -253,6 +263,8 @@ class Policy:
         self._open_for = 0.0            # time of the current intended opening
         self._opened_m = 0.0            # finger travel (opening) heard during it
         self._silent_for = 0.0          # time the motor stayed silent although one closes
+        self._effort_f = 0.0            # extra effort, 0 (practised) .. 1 (maximal), closing
+        self._effort_x = 0.0            # … opening
         self._stall_t = -1.0
         self._opening_until = -1.0      # an intended opening runs until then
         self._twitch_t = -1.0           # the hand heard closing by itself (while open) since
@@ -264,6 +276,7 @@ class Policy:
         self._after_rezero = Phase.START
         self._last_t = 0.0
         self._last_intent_t = -1.0
+        self._last_close_t = -1.0       # the last intended closing
         self._rezero_leg = 0
         self._quiet = 0.0
         self._probes = 0
@@ -455,12 +468,13 @@ class Policy:
             self._unintended_m += abs(pr.finger_speed_m_s) * dt
         else:
             self._unintended_m = max(0.0, self._unintended_m - 0.01 * dt)
-        # the open hand heard closing although nothing is intended (a twitch: with the
+        # the open hand heard closing although no closing is intended (a twitch: with the
         # reflexes, a bump of the thumb pad is taken for a slip and answered by a closing
-        # pulse, and the next bump by the next): after a reaction time, open it again — the
-        # opening command also disarms the slip detector (SYSTEM.md §9 step 5)
+        # pulse, and the next bump by the next; or drift closing it again right after it was
+        # opened): after a reaction time, open it again — the opening command also disarms the
+        # slip detector (SYSTEM.md §9 step 5)
         open_idle = (ph in _OPEN_PHASES and not self._held and self._reopen_until <= t
-                     and t - self._last_intent_t > 0.3)
+                     and t - self._last_close_t > 0.3)
         if open_idle and pr.finger_speed_m_s > 0.02 and self._twitch_t < 0:
             self._twitch_t = t
         elif not open_idle and self._reopen_until <= t:
@@ -485,7 +499,8 @@ class Policy:
         # motor should at least run.
         # Neither for ``misbehave_s`` is a hand that does not obey: the other channel's
         # drift outweighs the intended one (S_f − S_x of the wrong sign)
-        opening = (ph in (Phase.BACKOFF, Phase.ADJUST) and self._opening_until > t) or reopen
+        opening = ((ph in (Phase.BACKOFF, Phase.ADJUST, Phase.DONE) and self._opening_until > t)
+                   or reopen or ph == Phase.OPEN)
         if opening:
             self._open_for += dt
             self._opened_m += max(0.0, -pr.finger_speed_m_s) * dt
@@ -496,9 +511,27 @@ class Policy:
             self._silent_for += dt
         else:
             self._silent_for = 0.0
-        stuck = ((opening and self._open_for > max(p.misbehave_s, 0.8 * p.open_time_s)
-                  and self._travel >= 0.02 and self._opened_m < 0.005)
-                 or self._silent_for > p.misbehave_s)
+        # a hand that does not answer: squeeze (or open) harder, up to a maximal contraction
+        # (drift's noise floor and a contraction add in quadrature, so after a re-zero the
+        # practised effort gives a smaller S than it did; a person pushes until the hand moves)
+        # and keep that effort while this closing or opening lasts
+        if ph == Phase.CLOSE:
+            self._effort_f = max(self._effort_f, _ramp(self._silent_for))
+        else:
+            self._effort_f = 0.0
+        unanswered = opening and self._travel >= 0.02 and self._opened_m < 0.005
+        if unanswered:
+            self._effort_x = max(self._effort_x, _ramp(self._open_for - 0.4 + _EFFORT_WAIT_S))
+        elif not opening:
+            self._effort_x = 0.0
+        # it does not obey even so: for ``misbehave_s`` at maximal effort
+        full = _EFFORT_WAIT_S + _EFFORT_RISE_S + p.misbehave_s
+        if unanswered and ph in (Phase.BACKOFF, Phase.ADJUST, Phase.DONE) \
+                and self._open_for < full + 0.4:
+            self._opening_until = max(self._opening_until, t + 2.0 * p.period_s)
+        stuck = ((opening and ph != Phase.OPEN and unanswered
+                  and self._open_for > full - _EFFORT_WAIT_S + 0.4)
+                 or self._silent_for > full)
         # the hand moving by itself: for ``misbehave_s``, or by 4 cm of finger travel (a whole
         # closure takes 0.35 s at full speed and is heard; two 60 ms reflex pulses are 3.6 cm)
         # (not while a twitch is being answered: the travel of reflex pulses before the
@@ -709,7 +742,8 @@ class Policy:
                     self._enter(Phase.OPEN, t)
         elif ph == Phase.OPEN:
             s_x = p.open_s
-            if t - self.t_phase >= p.open_time_s:
+            if t - self.t_phase >= p.open_time_s and not (
+                    self._effort_x > 0 and self._opened_m < 0.005 and self._open_for < full + 0.4):
                 self._held = False
                 self._move(t, self._target + np.array([0.0, 0.0, 0.08]), p.transport_speed_m_s)
                 self._enter(Phase.RETRACT, t)
@@ -748,12 +782,18 @@ class Policy:
 
         if reopen and s_f == 0.0:
             s_x = max(s_x, p.open_s)
+        if s_f > 0:
+            self._last_close_t = t
         if s_f > 0 or s_x > 0:
             self._last_intent_t = t
             noise = 1.0 + p.command_cv * self.rng.standard_normal()
             s_f *= noise
             s_x *= noise
         a_f, a_x = self.intent_for_s(s_f, s_x)
+        if s_f > 0 and self._effort_f > 0:
+            a_f += (1.0 - a_f) * self._effort_f
+        if s_x > 0 and self._effort_x > 0:
+            a_x += (1.0 - a_x) * self._effort_x
         return Action(self._target.copy(), self._quat.copy(), a_f, a_x,
                       gaze_on_target=self._gaze(t, dt), rezero=rezero)
 
