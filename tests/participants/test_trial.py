@@ -1,5 +1,6 @@
 """The closed loop of one trial on the real bench and controller (myotact.study.trial)."""
 import ast
+import math
 import dataclasses
 from pathlib import Path
 
@@ -193,3 +194,33 @@ def test_a_grasp_on_the_bin_is_felt_held_fast_and_made_again_higher():
     opened = r.t[(r.t > t_stuck) & (r.signals["u_open"] > 0)]
     assert opened.size and opened[0] - t_stuck < 0.5    # let go at once
     assert r.score >= 1 / 3                              # and lifted it out of the start bin
+
+
+def _after_rezero(condition, flexor_floor, seed=0, limit_s=12.0):
+    """One trial of a participant whose flexor electrode drifted (noise floor ``flexor_floor``
+    × MVC) after calibration, and who re-zeroed at rest before it."""
+    from myotact.control import EnvelopeFilter
+    p = make(condition, seed, **SKILLED)
+    cfg = Config.default()
+    cal = calibrate_participant(p, cfg)
+    cfg = cfg.replace(calibration=cal.as_config_section())
+    p.emg.drift_floor[:] = [flexor_floor, 0.0]
+    ctrl = Controller(cfg, p.condition)
+    ctrl.rezero(EnvelopeFilter(cfg).process(p.rest_window(2.0))[1000:])
+    return run_trial(p, Bench(cfg, seed=seed), ctrl, limit_s=limit_s,
+                     rng=np.random.default_rng(1))
+
+
+@pytest.mark.parametrize("floor", [0.3, 0.5])
+def test_a_hand_sluggish_after_a_re_zero_is_squeezed_harder(floor, monkeypatch):
+    """After a re-zero the offset subtracts the drift floor's mean envelope, but a contraction
+    and the floor add in quadrature, so the practised effort now gives S_f ≈ 0: the hand does not
+    close. The participant squeezes harder, up to a maximal contraction, and the hand closes on
+    the object. With the effort held at the practised level (the rise never ending) it stays
+    open (session 3: seed 3's P01 scored 0 in 15 of its last 16 trials this way)."""
+    import myotact.participants.policy as policy
+    r = _after_rezero("standard", floor)
+    assert r.signals["aperture"].min() < 0.04, r.extra["events"][:6]
+    monkeypatch.setattr(policy, "_EFFORT_RISE_S", math.inf)
+    r = _after_rezero("standard", floor)
+    assert r.signals["aperture"].min() > 0.08, r.extra["events"][:6]
