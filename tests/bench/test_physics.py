@@ -385,3 +385,17 @@ def test_the_fabric_stack_reads_the_pad_force_through_its_lag(assert_healthy):
     assert np.ptp(static[-100:]) < 0.02 and static[-1] > 1.0
     assert read[-1] == pytest.approx(static[-1], abs=0.01)
     assert_healthy(b)
+
+
+def test_the_hand_stops_at_its_end_stops(assert_healthy):
+    """Opening (or closing) at full command for 0.5 s drives the motor's set-point past the end
+    stop by the stall travel; the stiff joint limits keep the hand at its range: open 10.5 cm
+    (the geometry's open aperture), closed with the tips together. With MuJoCo's default limit
+    softness it opened to 12.9 cm (session 5)."""
+    for motor, lo, hi in ((-1.0, 0.100, 0.108), (1.0, 0.0, 0.005)):
+        b = Bench(quiet(), seed=0)
+        b.set_motor(motor)
+        b.step(500)
+        assert lo < b.aperture() < hi, (motor, b.aperture())
+        assert b.aperture() == pytest.approx(b.geometry.open_aperture_m, abs=0.003) or motor > 0
+        assert_healthy(b)

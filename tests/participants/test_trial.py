@@ -152,7 +152,9 @@ def test_a_hand_closed_by_drift_is_noticed_and_re_zeroed():
     t_back = next(t for t, ph in r.extra["phases"] if t > t_detect and ph != Phase.REZERO)
     s_f = r.signals["s_flexor"]
     before = (r.t > 0.5) & (r.t < t_back)
-    assert t_detect < 2.0                            # heard at once
+    # heard at once, opened harder (full effort after 1.1 s of opening), then re-zeroed after
+    # 0.6 s at full effort (session 5; before the harder opening: < 2 s)
+    assert t_detect < 2.5
     assert np.median(s_f[before]) > 0.5              # the drift held the flexor channel on
     # after the re-zero: the flexor channel is quiet at rest again and the hand opens
     after = (r.t > t_back) & (r.t < t_back + 2.0)

@@ -205,7 +205,7 @@ def hand_xml(shape: HandShape = HandShape()) -> str:
       f'quat="{_f(math.cos(s.finger_open / 2))} 0 0 {_f(math.sin(s.finger_open / 2))}" '
       'gravcomp="0.8">')
     w(f'        <joint name="finger_hinge" type="hinge" axis="0 0 -1" range="0 {_f(s.q_close)}" '
-      'damping="0.01" armature="0.0004" limited="true"/>')
+      'damping="0.01" armature="0.0004" limited="true" solreflimit="0.002 1"/>')
     w('        <inertial pos="0.035 -0.005 0" mass="0.06" '
       'diaginertia="0.000012 0.00003 0.00003"/>')
     pts = finger_polyline(s)
@@ -230,7 +230,7 @@ def hand_xml(shape: HandShape = HandShape()) -> str:
       'gravcomp="0.8">')
     w(f'        <joint name="thumb_hinge" type="hinge" axis="0 0 1" '
       f'range="0 {_f(s.q_close * s.thumb_ratio)}" damping="0.01" armature="0.0004" '
-      'limited="true"/>')
+      'limited="true" solreflimit="0.002 1"/>')
     w('        <inertial pos="0.03 0.005 0" mass="0.04" '
       'diaginertia="0.000008 0.00002 0.00002"/>')
     tp = thumb_polyline(s)

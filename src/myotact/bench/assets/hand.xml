@@ -27,7 +27,7 @@
       <site name="wrist" class="marker" pos="0 0 0"/>
       <site name="palm_centre" class="marker" pos="0.06 0 0"/>
       <body name="finger" pos="0.09 0.02 0" quat="0.962425 0 0 0.271547" gravcomp="0.8">
-        <joint name="finger_hinge" type="hinge" axis="0 0 -1" range="0 0.73" damping="0.01" armature="0.0004" limited="true"/>
+        <joint name="finger_hinge" type="hinge" axis="0 0 -1" range="0 0.73" damping="0.01" armature="0.0004" limited="true" solreflimit="0.002 1"/>
         <inertial pos="0.035 -0.005 0" mass="0.06" diaginertia="0.000012 0.00003 0.00003"/>
         <geom name="index_pad1" class="pad" size="0.0075" fromto="0 0 0.0085 0.03 0 0.0085"/>
         <geom name="index_pad2" class="pad" size="0.0075" fromto="0.03 0 0.0085 0.05587 -0.002596 0.0085"/>
@@ -73,7 +73,7 @@
         <site name="finger_tip" class="marker" pos="0.082822 -0.008059 0"/>
       </body>
       <body name="thumb" pos="0.09 -0.024 0" quat="0.992198 0 0 -0.124675" gravcomp="0.8">
-        <joint name="thumb_hinge" type="hinge" axis="0 0 1" range="0 0.5475" damping="0.01" armature="0.0004" limited="true"/>
+        <joint name="thumb_hinge" type="hinge" axis="0 0 1" range="0 0.5475" damping="0.01" armature="0.0004" limited="true" solreflimit="0.002 1"/>
         <inertial pos="0.03 0.005 0" mass="0.04" diaginertia="0.000008 0.00002 0.00002"/>
         <geom name="thumb_pad1" class="pad" size="0.0085" fromto="0 0 0 0.045 0 0"/>
         <geom name="thumb_pad2" class="pad" size="0.0085" fromto="0.045 0 0 0.07485 -0.002995 0"/>
