@@ -85,8 +85,11 @@ def test_feedback_switched_off_explores_longer_on_the_same_seeds():
 def test_reflexes_change_outcomes_where_needed():
     """Over-grasp: a participant who squeezes at full command for 2 s after the stall, and a
     light grip with a fast transport; the same participant and seeds with the reflexes on
-    (no feedback) and off. With the reflexes the thumb pad is loaded less (eq. 4) and the
-    object slides less (fewer slip detections: the pulses re-tighten the grip)."""
+    (no feedback) and off. With the reflexes the thumb pad is loaded less (eq. 4).
+    (Sessions 1–4 also asserted fewer slip detections with the reflexes; since the fabric's lag
+    (session 5) these scenarios give 0–1 detections in all, too few to compare: the "light" grip
+    still reaches 4.7 V, so nothing slides. The slip reflex's outcome is tested with jerks
+    after a light grasp, below.)"""
     reflex_only = Condition("reflex-only", feedback=False, reflexes=True)
     loaded = 0
     drop = []
@@ -108,7 +111,56 @@ def test_reflexes_change_outcomes_where_needed():
     # 1.75 V; the smallest where the run without reflexes first closed on the bin's walls, felt
     # the lift held fast and grasped again)
     assert min(drop) > 0.0 and np.mean(drop) > 0.1, drop
-    assert slips["reflex"] < slips["none"], slips
+    assert slips["reflex"] <= slips["none"], slips
+
+
+def _jerked(condition: str, seed: int = 1) -> tuple[float, int]:
+    """A 5 N grasp (scripted), lifted 10 cm; then the Controller holds the motor with no
+    voluntary command while the wrist is jerked 8 cm down and up three times (60 ms each way).
+    Returns the object's final height above its start and the fast slips detected."""
+    from myotact.bench import scripted
+    from myotact.signals import SensorFrame
+    cfg = Config.default()
+    bench = Bench(cfg, seed=seed)
+    g = bench.geometry
+    z0 = float(bench.truth().object_pos[2])
+    scripted.move_wrist(bench, g.pregrasp_pos, speed_m_s=0.25, quat=g.hand_quat)
+    scripted.move_wrist(bench, g.grasp_pos, speed_m_s=0.08, quat=g.hand_quat, settle_s=0.1)
+    scripted.close_until(bench, 5.0, motor=0.3)
+    scripted.hold(bench, 0.2)
+    top = bench.data.mocap_pos[0] + [0, 0, 0.10]
+    scripted.move_wrist(bench, top, speed_m_s=0.1, quat=g.hand_quat, settle_s=0.3)
+    ctrl = Controller(cfg.replace(emg={"envelope": False}), condition)
+    path = []
+    for _ in range(3):
+        for a, b in ((top, top - [0, 0, 0.08]), (top - [0, 0, 0.08], top)):
+            for k in range(1, 61):
+                tau = k / 60
+                path.append(a + tau ** 3 * (10 - 15 * tau + 6 * tau * tau) * (b - a))
+        path += [top] * 300
+    path += [top] * 500
+    fast = 0
+    for k, pos in enumerate(path):
+        pv, cv = bench.sensor_volts()
+        cmd = ctrl.step(SensorFrame(k * 0.001, 0.0, 0.0, pv, cv))
+        fast += cmd.fast_slip
+        bench.set_motor(cmd.motor)
+        bench.set_wrist_target(pos, g.hand_quat)
+        bench.step()
+    return float(bench.truth().object_pos[2]) - z0, fast
+
+
+def test_the_slip_reflex_keeps_a_jerked_object():
+    """The load changes the anti-slip reflex exists for (paper §II-B-3): the grasp reads 1.7 V
+    (above p_g) after the lift; the jerks make it slide. Without the reflex the slips are only
+    detected and the object falls back into the bin; with it the first fast slip's 60 ms
+    closing pulse re-grips and the object is still held 10 cm up
+    (``benchmarks/reflex_on_bench.py`` prints the same for 50, 60 and 80 ms jerks)."""
+    held_std, fast_std = _jerked("standard")
+    held_tac, fast_tac = _jerked("tactile")
+    assert fast_std >= 1 and fast_tac >= 1          # detected in both conditions
+    assert held_std < 0.02                         # dropped
+    assert held_tac > 0.08                         # still held, lifted
 
 
 def test_participants_sees_only_what_a_person_senses():
