@@ -57,38 +57,18 @@ def scenario_pick_and_place(bench: Bench, rec: Recorder) -> None:
 
 
 def scenario_unload(bench: Bench, rec: Recorder) -> None:
-    g = bench.geometry
-    scripted.move_wrist(bench, g.pregrasp_pos, speed_m_s=0.25, quat=g.hand_quat, on_tick=rec)
-    scripted.move_wrist(bench, g.grasp_pos, speed_m_s=0.08, quat=g.hand_quat, settle_s=0.1,
-                        on_tick=rec)
-    scripted.close_until(bench, 4.0, motor=0.3, on_tick=rec)
-    scripted.hold(bench, 0.2, on_tick=rec)
-    scripted.move_wrist(bench, bench.data.mocap_pos[0] + [0, 0, 0.08], speed_m_s=0.1,
-                        quat=g.hand_quat, settle_s=0.3, on_tick=rec)
+    scripted.grasp_to_force_and_lift(bench, 4.0, lift_m=0.08, on_tick=rec)
     scripted.hold(bench, 3.0, motor=-0.02, on_tick=rec)
 
 
 def scenario_shake(bench: Bench, rec: Recorder) -> None:
     g = bench.geometry
-    scripted.move_wrist(bench, g.pregrasp_pos, speed_m_s=0.25, quat=g.hand_quat, on_tick=rec)
-    scripted.move_wrist(bench, g.grasp_pos, speed_m_s=0.08, quat=g.hand_quat, settle_s=0.1,
-                        on_tick=rec)
-    scripted.close_until(bench, 3.0, motor=0.3, on_tick=rec)
-    scripted.hold(bench, 0.2, on_tick=rec)
-    top = bench.data.mocap_pos[0] + [0, 0, 0.10]
-    scripted.move_wrist(bench, top, speed_m_s=0.1, quat=g.hand_quat, settle_s=0.3, on_tick=rec)
+    top = scripted.grasp_to_force_and_lift(bench, 3.0, lift_m=0.10, on_tick=rec)
     for _ in range(3):
         scripted.move_wrist(bench, top - [0, 0, 0.05], speed_m_s=0.6, quat=g.hand_quat,
                             settle_s=0.0, on_tick=rec)
         scripted.move_wrist(bench, top, speed_m_s=0.6, quat=g.hand_quat, settle_s=0.3,
                             on_tick=rec)
-
-
-def min_jerk(start, target, duration_s):
-    n = max(1, int(round(duration_s / 0.001)))
-    for k in range(1, n + 1):
-        tau = k / n
-        yield start + tau ** 3 * (10 - 15 * tau + 6 * tau * tau) * (target - start)
 
 
 def closed_loop_shake(cfg: Config, condition: str, seed: int, drop_m: float = 0.08,
@@ -103,19 +83,9 @@ def closed_loop_shake(cfg: Config, condition: str, seed: int, drop_m: float = 0.
     bench = Bench(cfg, seed=seed)
     g = bench.geometry
     z0 = float(bench.truth().object_pos[2])
-    scripted.move_wrist(bench, g.pregrasp_pos, speed_m_s=0.25, quat=g.hand_quat)
-    scripted.move_wrist(bench, g.grasp_pos, speed_m_s=0.08, quat=g.hand_quat, settle_s=0.1)
-    scripted.close_until(bench, grasp_n, motor=0.3)
-    scripted.hold(bench, 0.2)
-    top = bench.data.mocap_pos[0] + [0, 0, 0.10]
-    scripted.move_wrist(bench, top, speed_m_s=0.1, quat=g.hand_quat, settle_s=0.3)
+    top = scripted.grasp_to_force_and_lift(bench, grasp_n, lift_m=0.10)
     ctrl = Controller(cfg.replace(emg={"envelope": False}), condition)
-    path = []
-    for _ in range(3):
-        path += list(min_jerk(top, top - [0, 0, drop_m], drop_s))
-        path += list(min_jerk(top - [0, 0, drop_m], top, drop_s))
-        path += [top] * 300
-    path += [top] * 500
+    path = scripted.shake_path(top, drop_m=drop_m, drop_s=drop_s)
     fast = slow = 0
     peak = 0.0
     for k, pos in enumerate(path):

@@ -392,10 +392,13 @@ def test_the_hand_stops_at_its_end_stops(assert_healthy):
     stop by the stall travel; the stiff joint limits keep the hand at its range: open 10.5 cm
     (the geometry's open aperture), closed with the tips together. With MuJoCo's default limit
     softness it opened to 12.9 cm (session 5)."""
-    for motor, lo, hi in ((-1.0, 0.100, 0.108), (1.0, 0.0, 0.005)):
+    def driven(motor):
         b = Bench(quiet(), seed=0)
         b.set_motor(motor)
         b.step(500)
-        assert lo < b.aperture() < hi, (motor, b.aperture())
-        assert b.aperture() == pytest.approx(b.geometry.open_aperture_m, abs=0.003) or motor > 0
         assert_healthy(b)
+        return b
+    b = driven(-1.0)
+    assert 0.100 < b.aperture() < 0.108
+    assert b.aperture() == pytest.approx(b.geometry.open_aperture_m, abs=0.003)
+    assert 0.0 < driven(1.0).aperture() < 0.005

@@ -1,7 +1,7 @@
 """The closed loop of one trial on the real bench and controller (myotact.study.trial)."""
 import ast
-import math
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
@@ -24,9 +24,11 @@ def make(condition, seed=0, **policy):
     return Participant(dataclasses.replace(par, policy=dataclasses.replace(par.policy, **policy)))
 
 
-def run(p, condition=None, seed=0, limit_s=30.0, rng_seed=1, drift_floor=None):
+def run(p, condition=None, seed=0, limit_s=30.0, rng_seed=1, drift_floor=None, rezero=False):
     """One trial after calibration; ``drift_floor`` (flexor, extensor; fraction of MVC): the
-    electrode drift floor set after the calibration."""
+    electrode drift floor set after the calibration; ``rezero``: the participant re-zeroed at
+    rest (with that drift) before the trial."""
+    from myotact.control import EnvelopeFilter
     cfg = Config.default()
     cal = calibrate_participant(p, cfg)
     cfg = cfg.replace(calibration=cal.as_config_section())
@@ -34,6 +36,8 @@ def run(p, condition=None, seed=0, limit_s=30.0, rng_seed=1, drift_floor=None):
         p.emg.drift_floor[:] = drift_floor
     bench = Bench(cfg, seed=seed)
     ctrl = Controller(cfg, condition or p.condition)
+    if rezero:
+        ctrl.rezero(EnvelopeFilter(cfg).process(p.rest_window(2.0))[1000:])
     return run_trial(p, bench, ctrl, limit_s=limit_s, rng=np.random.default_rng(rng_seed))
 
 
@@ -124,23 +128,10 @@ def _jerked(condition: str, seed: int = 1) -> tuple[float, int]:
     bench = Bench(cfg, seed=seed)
     g = bench.geometry
     z0 = float(bench.truth().object_pos[2])
-    scripted.move_wrist(bench, g.pregrasp_pos, speed_m_s=0.25, quat=g.hand_quat)
-    scripted.move_wrist(bench, g.grasp_pos, speed_m_s=0.08, quat=g.hand_quat, settle_s=0.1)
-    scripted.close_until(bench, 5.0, motor=0.3)
-    scripted.hold(bench, 0.2)
-    top = bench.data.mocap_pos[0] + [0, 0, 0.10]
-    scripted.move_wrist(bench, top, speed_m_s=0.1, quat=g.hand_quat, settle_s=0.3)
+    top = scripted.grasp_to_force_and_lift(bench, 5.0, lift_m=0.10)
     ctrl = Controller(cfg.replace(emg={"envelope": False}), condition)
-    path = []
-    for _ in range(3):
-        for a, b in ((top, top - [0, 0, 0.08]), (top - [0, 0, 0.08], top)):
-            for k in range(1, 61):
-                tau = k / 60
-                path.append(a + tau ** 3 * (10 - 15 * tau + 6 * tau * tau) * (b - a))
-        path += [top] * 300
-    path += [top] * 500
     fast = 0
-    for k, pos in enumerate(path):
+    for k, pos in enumerate(scripted.shake_path(top, drop_m=0.08, drop_s=0.06)):
         pv, cv = bench.sensor_volts()
         cmd = ctrl.step(SensorFrame(k * 0.001, 0.0, 0.0, pv, cv))
         fast += cmd.fast_slip
@@ -250,21 +241,6 @@ def test_a_grasp_on_the_bin_is_felt_held_fast_and_made_again_higher():
     assert r.score >= 1 / 3                              # and lifted it out of the start bin
 
 
-def _after_rezero(condition, flexor_floor, seed=0, limit_s=12.0):
-    """One trial of a participant whose flexor electrode drifted (noise floor ``flexor_floor``
-    × MVC) after calibration, and who re-zeroed at rest before it."""
-    from myotact.control import EnvelopeFilter
-    p = make(condition, seed, **SKILLED)
-    cfg = Config.default()
-    cal = calibrate_participant(p, cfg)
-    cfg = cfg.replace(calibration=cal.as_config_section())
-    p.emg.drift_floor[:] = [flexor_floor, 0.0]
-    ctrl = Controller(cfg, p.condition)
-    ctrl.rezero(EnvelopeFilter(cfg).process(p.rest_window(2.0))[1000:])
-    return run_trial(p, Bench(cfg, seed=seed), ctrl, limit_s=limit_s,
-                     rng=np.random.default_rng(1))
-
-
 @pytest.mark.parametrize("floor", [0.3, 0.5])
 def test_a_hand_sluggish_after_a_re_zero_is_squeezed_harder(floor, monkeypatch):
     """After a re-zero the offset subtracts the drift floor's mean envelope, but a contraction
@@ -273,8 +249,11 @@ def test_a_hand_sluggish_after_a_re_zero_is_squeezed_harder(floor, monkeypatch):
     the object. With the effort held at the practised level (the rise never ending) it stays
     open (session 3: seed 3's P01 scored 0 in 15 of its last 16 trials this way)."""
     import myotact.participants.policy as policy
-    r = _after_rezero("standard", floor)
+    def sluggish():
+        return run(make("standard", 0, **SKILLED), limit_s=12.0, drift_floor=[floor, 0.0],
+                   rezero=True)
+    r = sluggish()
     assert r.signals["aperture"].min() < 0.04, r.extra["events"][:6]
     monkeypatch.setattr(policy, "_EFFORT_RISE_S", math.inf)
-    r = _after_rezero("standard", floor)
+    r = sluggish()
     assert r.signals["aperture"].min() > 0.08, r.extra["events"][:6]

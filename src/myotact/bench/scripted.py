@@ -12,7 +12,8 @@ import numpy as np
 
 from myotact.bench.bench import Bench
 
-__all__ = ["move_wrist", "hold", "grasp_and_lift", "close_until", "pick_and_place"]
+__all__ = ["move_wrist", "min_jerk_path", "hold", "grasp_and_lift", "close_until",
+           "grasp_to_force_and_lift", "shake_path", "pick_and_place"]
 
 
 def move_wrist(bench: Bench, target, *, speed_m_s: float = 0.15, motor: float = 0.0,
@@ -29,15 +30,23 @@ def move_wrist(bench: Bench, target, *, speed_m_s: float = 0.15, motor: float = 
     dist = float(np.linalg.norm(target - start))
     n = max(1, int(math.ceil(dist / speed_m_s / 0.001)))
     bench.set_motor(motor)
-    for k in range(1, n + 1):
-        tau = k / n
-        s = tau ** 3 * (10 - 15 * tau + 6 * tau * tau)
-        bench.set_wrist_target(start + s * (target - start), quat)
+    for pos in min_jerk_path(start, target, n):
+        bench.set_wrist_target(pos, quat)
         bench.set_motor(motor)
         bench.step()
         if on_tick is not None:
             on_tick(bench)
     hold(bench, settle_s, motor=motor, on_tick=on_tick)
+
+
+def min_jerk_path(start, target, n: int):
+    """The wrist positions of ticks 1 … ``n`` of a minimum-jerk move from ``start`` to
+    ``target`` (a generator)."""
+    start = np.asarray(start, float)
+    delta = np.asarray(target, float) - start
+    for k in range(1, n + 1):
+        tau = k / n
+        yield start + tau ** 3 * (10 - 15 * tau + 6 * tau * tau) * delta
 
 
 def hold(bench: Bench, duration_s: float, *, motor: float = 0.0,
@@ -81,6 +90,39 @@ def close_until(bench: Bench, force_n: float, *, motor: float = 0.3, limit_s: fl
             on_tick(bench)
     bench.set_motor(0.0)
     return False
+
+
+def grasp_to_force_and_lift(bench: Bench, force_n: float, *, lift_m: float = 0.10,
+                            motor: float = 0.3,
+                            on_tick: Callable[[Bench], None] | None = None) -> np.ndarray:
+    """From reset: reach and approach the good grasp pose, close at ``motor`` until the thumb
+    pad's true force reaches ``force_n`` (a light grasp), rest 0.2 s, lift by ``lift_m`` with
+    the motor at zero. Returns the wrist target of the lifted pose."""
+    g = bench.geometry
+    move_wrist(bench, g.pregrasp_pos, speed_m_s=0.25, quat=g.hand_quat, on_tick=on_tick)
+    move_wrist(bench, g.grasp_pos, speed_m_s=0.08, quat=g.hand_quat, settle_s=0.1,
+               on_tick=on_tick)
+    close_until(bench, force_n, motor=motor, on_tick=on_tick)
+    hold(bench, 0.2, on_tick=on_tick)
+    top = bench.data.mocap_pos[0] + [0, 0, lift_m]
+    move_wrist(bench, top, speed_m_s=0.1, quat=g.hand_quat, settle_s=0.3, on_tick=on_tick)
+    return top
+
+
+def shake_path(top, *, drop_m: float, drop_s: float, jerks: int = 3, pause_s: float = 0.3,
+               tail_s: float = 0.5) -> list:
+    """Wrist positions, one per tick, of ``jerks`` minimum-jerk moves ``drop_m`` down and back
+    up from ``top`` (``drop_s`` each way), ``pause_s`` still after each, ``tail_s`` at the end:
+    the load changes of a shaken grasp, for a closed loop that drives the motor itself."""
+    top = np.asarray(top, float)
+    low = top - [0, 0, drop_m]
+    n = max(1, int(round(drop_s / 0.001)))
+    path: list = []
+    for _ in range(jerks):
+        path += list(min_jerk_path(top, low, n))
+        path += list(min_jerk_path(low, top, n))
+        path += [top] * int(round(pause_s / 0.001))
+    return path + [top] * int(round(tail_s / 0.001))
 
 
 def pick_and_place(bench: Bench, *, close_motor: float = 0.4, close_s: float = 0.6,

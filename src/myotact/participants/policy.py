@@ -524,12 +524,13 @@ class Policy:
             self._effort_x = max(self._effort_x, _ramp(self._open_for - 0.4 + _EFFORT_WAIT_S))
         elif not opening:
             self._effort_x = 0.0
-        # it does not obey even so: for ``misbehave_s`` at maximal effort
+        # it does not obey even so: for ``misbehave_s`` at maximal effort; an unanswered
+        # opening goes on until then (and a little longer, for the release)
         full = _EFFORT_WAIT_S + _EFFORT_RISE_S + p.misbehave_s
-        if unanswered and ph in (Phase.BACKOFF, Phase.ADJUST, Phase.DONE) \
-                and self._open_for < full + 0.4:
+        keep_opening = unanswered and self._open_for < full + 0.4
+        if keep_opening and ph in (Phase.BACKOFF, Phase.ADJUST, Phase.DONE):
             self._opening_until = max(self._opening_until, t + 2.0 * p.period_s)
-        stuck = ((opening and ph != Phase.OPEN and unanswered
+        stuck = ((unanswered and ph != Phase.OPEN
                   and self._open_for > full - _EFFORT_WAIT_S + 0.4)
                  or self._silent_for > full)
         # the hand moving by itself: for ``misbehave_s``, or by 4 cm of finger travel (a whole
@@ -742,8 +743,7 @@ class Policy:
                     self._enter(Phase.OPEN, t)
         elif ph == Phase.OPEN:
             s_x = p.open_s
-            if t - self.t_phase >= p.open_time_s and not (
-                    self._effort_x > 0 and self._opened_m < 0.005 and self._open_for < full + 0.4):
+            if t - self.t_phase >= p.open_time_s and not keep_opening:
                 self._held = False
                 self._move(t, self._target + np.array([0.0, 0.0, 0.08]), p.transport_speed_m_s)
                 self._enter(Phase.RETRACT, t)
