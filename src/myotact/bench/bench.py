@@ -494,6 +494,16 @@ class Bench:
         self._k = k + 1
         return k
 
+    def _noise_span(self, n: int) -> tuple[np.ndarray, int, int]:
+        """For a caller that runs ``n`` ticks of :func:`myotact.bench.fast.volts` in one compiled
+        call (:mod:`myotact.study.fastloop`): the noise block, this tick's index in it (a new
+        block drawn when one is used up, as :meth:`_next_noise` would) and how many of the ``n``
+        ticks it still covers. The caller stores the index after its last tick in ``_k``."""
+        if self._k >= _NOISE_BLOCK:
+            self._noise_a = self._rng.standard_normal(2 * _NOISE_BLOCK)
+            self._k = 0
+        return self._noise_a, self._k, min(int(n), _NOISE_BLOCK - self._k)
+
     def _adc(self, v: float) -> float:
         lo, hi = self._alo, self._ahi
         if v <= lo:

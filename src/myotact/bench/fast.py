@@ -24,11 +24,15 @@ machine code (the first import on a machine compiles, a few seconds).
 """
 from __future__ import annotations
 
+import ctypes
+import glob
 import math
+import os
 
+import mujoco
 from numba import njit, types
 
-__all__ = ["volts", "motor", "wrist_free", "wrist_limited", "K_SIZE", "J_SIZE"]
+__all__ = ["volts", "motor", "wrist_free", "wrist_limited", "K_SIZE", "J_SIZE", "MJ_STEP"]
 
 # float64 constants and state (K)
 (SUP, RREF, ROPEN, R1N, ALPHA, F_OPEN, PN, CN, FMIN, VLO, VSPAN, ALO, AHI, ASTEP,
@@ -229,3 +233,25 @@ def wrist_limited(p0, p1, p2, sd, mocap, efc_force, efc_id, efc_type, nefc, K, J
     mocap[0, 0] = p0
     mocap[0, 1] = p1
     mocap[0, 2] = p2
+
+
+def _load_mj_step():
+    """MuJoCo's own ``mj_step(const mjModel*, mjData*)`` from the shared library of the installed
+    ``mujoco`` wheel, as a ctypes function that compiled code can call (with the addresses
+    ``model._address``, ``data._address``); ``None`` when the library is not found (the callers
+    then step through ``mujoco.mj_step``)."""
+    here = os.path.dirname(mujoco.__file__)
+    for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll"):
+        for path in sorted(glob.glob(os.path.join(here, pattern))):
+            try:
+                fn = ctypes.CDLL(path).mj_step
+            except (OSError, AttributeError):
+                continue
+            fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+            fn.restype = None
+            return fn
+    return None
+
+
+#: ``mj_step`` callable from numba kernels (the very function ``mujoco.mj_step`` wraps), or None
+MJ_STEP = _load_mj_step()

@@ -35,7 +35,9 @@ Time remaining (paper §II-D-1): ``limit − success time``, at least ``success_
 a success right at the limit; 0 on failure.
 
 One core: :class:`TrialScorer` runs online, per tick; :func:`score_trajectory` runs the same
-scorer over a recorded trajectory, so both give the same result by construction.
+scorer over a recorded trajectory, so both give the same result by construction. The compiled
+trial loop (:mod:`myotact.study.fastloop`) runs the same arithmetic in the same order (its
+distances are ``sqrt(dx·dx + dy·dy)`` here too, so both round alike).
 """
 from __future__ import annotations
 
@@ -247,8 +249,9 @@ class TrialScorer:
                 self._times[0] = t
         # 2/3: carried to the vicinity of the end bin
         ex, ey = g.end_center_m
+        dx, dy = x - ex, y - ey
         if (self.score == SCORE_LIFTED and held and low_z > g.table_z_m + g.lift_margin_m
-                and math.hypot(x - ex, y - ey) < g.near_radius_m):
+                and math.sqrt(dx * dx + dy * dy) < g.near_radius_m):
             self.score = SCORE_NEAR
             self._times[1] = t
         # 1: set down in the end bin, resting, released, for settle_s
@@ -312,8 +315,8 @@ class _WindowSpeed:
         dt = sn[0] * a - so[0] * b
         if not dt > 0.0:
             return math.inf
-        return math.sqrt((sn[1] * a - so[1] * b) ** 2 + (sn[2] * a - so[2] * b) ** 2
-                         + (sn[3] * a - so[3] * b) ** 2) / dt
+        d1, d2, d3 = sn[1] * a - so[1] * b, sn[2] * a - so[2] * b, sn[3] * a - so[3] * b
+        return math.sqrt(d1 * d1 + d2 * d2 + d3 * d3) / dt
 
 
 def score_trajectory(t, object_pos, hand_open, geometry: ScoringGeometry | None = None, *,

@@ -21,7 +21,9 @@ import mujoco
 import numpy as np
 
 from myotact.control import CalibrationError, EnvelopeFilter, TactorSynth, calibrate
+from myotact.control.fast import FastController
 from myotact.devices.bench import BenchDevice
+from myotact.study import fastloop
 from myotact.participants.policy import Phase, Proprioception, TaskKnowledge
 from myotact.signals import TICK_S
 from myotact.study.scoring import ScoringGeometry, TrialScorer
@@ -157,11 +159,9 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
 
     period = max(1, int(round(participant.params.policy.period_s / TICK_S)))
     n_max = int(round(limit_s / TICK_S))
-    # per-tick records
-    R = {k: np.zeros(n_max) for k in (
-        "emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close", "u_open", "motor",
-        "pressure", "contact_raw", "contact_x", "tactor_amp", "tactor_hz", "tactor_env",
-        )}
+    # per-tick records (rows of one array: the compiled loop writes them all)
+    rec = np.zeros((len(fastloop.REC_FIELDS), n_max))
+    R = dict(zip(fastloop.REC_FIELDS, rec))
     side = np.zeros(n_max, np.int8)
     gaze = np.ones(n_max, bool)
     fast = np.zeros(n_max, np.int8)
@@ -183,6 +183,9 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
     r_sf, r_sx, r_uc, r_uo, r_m, r_x = (R["s_flexor"], R["s_extensor"], R["u_close"],
                                         R["u_open"], R["motor"], R["contact_x"])
     near = 2.0 / 3.0 - 1e-9
+    compiled = (fastloop.AVAILABLE and type(controller) is FastController and bench.compiled)
+    if compiled:
+        loop = _CompiledLoop(bench, controller, scorer, rec, side, fast, slow, rows, tap, near)
     while k < n_max:
         t = k * TICK_S
         if k % period == 0:
@@ -203,7 +206,15 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
                     (emg_f[k - 2000:k], emg_x[k - 2000:k])))[1000:]
                 controller.rezero(env)
                 rezeros += 1
-            device.push_emg(participant.emg_block(period))
+            block = participant.emg_block(period)
+            if compiled:                   # the period's ticks in one compiled call
+                k0 = k
+                k, success = loop.run(k, min(period, n_max - k), block)
+                gaze[k0:k] = gaze_now
+                if success:
+                    break
+                continue
+            device.push_emg(block)
         frame, cmd = tick(controller)      # read, step, write (one compiled call when it can)
         # recording and scoring (truth: never shown to the participant)
         rows[k] = sd
@@ -226,11 +237,16 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
         gaze[k] = gaze_now
         k += 1
         # the score can change only while the object is held, or once it is near the end bin
-        hand_open = sd[ip] + sd[strip].sum() < 0.3
+        tot = 0.0                          # summed in site order, as the compiled loop does
+        for f_i in sd[strip].tolist():
+            tot += f_i
+        hand_open = sd[ip] + tot < 0.3
         if score > near or not hand_open:
             score, success = scorer.update(t, sd[io:io + 3], hand_open, sd[io + 3:io + 7])
             if success:
                 break
+    if compiled:
+        loop.finish()
     res = scorer.result
     participant.end_trial(success=bool(res.success))
     n = k
@@ -284,6 +300,50 @@ def _transitions(phases):
         if not out or out[-1][1] != ph:
             out.append((t, ph))
     return out
+
+
+class _CompiledLoop:
+    """The ticks between two decisions as :func:`myotact.study.fastloop.run_ticks` calls, on the
+    bench's and the controller's own arrays (the same results as the Python ticks above)."""
+
+    def __init__(self, bench, controller, scorer, rec, side, fast, slow, rows, tap, near):
+        m, d = bench.model, bench.data
+        self.bench, self.data, self.scorer = bench, d, scorer
+        self.dt = float(m.opt.timestep)
+        self.G, self.S, self.RN, self.RO = fastloop.scorer_arrays(scorer, TICK_S)
+        self.args = (TICK_S, near, m._address, d._address, d.sensordata)
+        self.state = (bench._K, bench._J, controller._F, controller._I, d.ctrl, d.act, d.qpos,
+                      rec, side, fast, slow, rows, tap.i_opos, tap.i_pressure,
+                      np.ascontiguousarray(tap.strip, dtype=np.int64),
+                      self.G, self.S, self.RN, self.RO)
+
+    def run(self, k: int, n: int, block) -> tuple[int, bool]:
+        """Ticks ``k`` … ``k + n − 1`` with the sEMG ``block``; ``(next k, success)``."""
+        block = np.ascontiguousarray(block, dtype=float)
+        b, d = self.bench, self.data
+        i = 0
+        while i < n:
+            noise, kn, m = b._noise_span(n - i)
+            k1, kn, t1, status = fastloop.run_ticks(
+                fastloop.MJ_STEP, k, m, block[i:i + m], d.time, self.dt, *self.args, noise, kn, *self.state)
+            b._k = kn
+            b._motor = float(b._K[fastloop.MOTOR_K])
+            i += k1 - k
+            k = k1
+            if d.time != t1:
+                raise RuntimeError(f"the compiled trial loop's clock {t1!r} s differs from "
+                                   f"MuJoCo's {d.time!r} s (an integrator that does not add "
+                                   "opt.timestep per step?)")
+            if status < 0:
+                raise ValueError("object_quat: expected a non-zero unit quaternion (w, x, y, z)"
+                                 f" at t = {d.time:.3f} s")
+            if status == 1:
+                return k, True
+        return k, False
+
+    def finish(self) -> None:
+        """The scorer's state back into the :class:`TrialScorer`."""
+        fastloop.scorer_result(self.scorer, self.S)
 
 
 class _SensorTap:

@@ -1,0 +1,236 @@
+"""The trial loop's ticks compiled: one numba call runs a whole policy period.
+
+Between two decisions of the participant (every ``policy.period_s``, 10 ms by default) nothing in
+the trial loop needs Python: per tick, the bench's sensor model (:func:`myotact.bench.fast.volts`),
+the controller's tick (:class:`~myotact.control.fast.FastController`), the motor rules
+(:func:`myotact.bench.fast.motor`), MuJoCo's own ``mj_step`` (called from compiled code through
+the wheel's shared library, :data:`myotact.bench.fast.MJ_STEP`), the recording of every signal
+and the :class:`~myotact.study.scoring.TrialScorer`'s update. :func:`run_ticks` runs them for up
+to ``n`` ticks and stops early at the experimenter's button (success). The participant's
+perception and decision, the wrist target and the sEMG synthesis stay in Python, once per period.
+
+It is the same arithmetic in the same order as the Python loop of
+:func:`myotact.study.trial.run_trial` with :class:`~myotact.control.Controller` and
+``Bench(compiled=False)`` (the readable reference): tested trial by trial for identical
+signals, events and scores in ``tests/study/test_fastloop.py``.
+
+The scorer's state (``S``) and its window of positions (two ring buffers, the reference's two
+deques) are arrays; :func:`scorer_arrays` builds them from a :class:`TrialScorer`'s geometry and
+:func:`scorer_result` writes the outcome back into the scorer.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from myotact.bench import fast as _bf
+from myotact.control import fast as _cf
+from myotact.study.scoring import SCORE_LIFTED, SCORE_NEAR, SCORE_PLACED, TrialScorer
+
+__all__ = ["AVAILABLE", "MJ_STEP", "REC_FIELDS", "run_ticks", "scorer_arrays", "scorer_result"]
+
+#: the per-tick float records, rows of one (len(REC_FIELDS), n) array, in this order
+REC_FIELDS = ("emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close", "u_open",
+              "motor", "pressure", "contact_raw", "contact_x", "tactor_amp", "tactor_hz",
+              "tactor_env")
+
+#: the motor command's offset in the bench's kernel state (``Bench._K``)
+MOTOR_K = _bf.MOTOR
+
+#: MuJoCo's ``mj_step`` for :func:`run_ticks` (None without the shared library)
+MJ_STEP = _bf.MJ_STEP
+#: True when MuJoCo's shared library was found (otherwise the trial loop runs in Python)
+AVAILABLE = MJ_STEP is not None
+
+# scoring geometry (G) offsets: every sum the reference forms, formed once here the same way
+(_SX, _SY, _SHX, _SHY, _LIFT_Z, _TABLE_LIFT, _EX, _EY, _NEAR_R, _EHX, _EHY, _EFLOOR, _FTOL,
+ _REST, _SETTLE, _HALF, _RAD, _WIN, _HWIN) = range(19)
+# scorer state (S) offsets
+(_SCORE, _SUCC, _TSUCC, _T0, _T1, _T2, _SINCE, _SN, _SO, _LAST_T, _NH, _NL, _OH, _OL) = (
+    0, 1, 2, 3, 4, 5, 6, 7, 11, 15, 16, 17, 18, 19)
+_S_SIZE = 20
+
+
+def scorer_arrays(scorer: TrialScorer, tick_s: float):
+    """``(G, S, ring_new, ring_old)`` for :func:`run_ticks`, from a reset :class:`TrialScorer`.
+    The rings hold a window half of positions at the trial's tick (and a margin)."""
+    g = scorer.geometry
+    G = np.array([
+        g.start_center_m[0], g.start_center_m[1], 0.5 * g.start_inner_m[0],
+        0.5 * g.start_inner_m[1], g.start_rim_z_m + g.lift_margin_m,
+        g.table_z_m + g.lift_margin_m, g.end_center_m[0], g.end_center_m[1], g.near_radius_m,
+        0.5 * g.end_inner_m[0] + g.footprint_tol_m, 0.5 * g.end_inner_m[1] + g.footprint_tol_m,
+        g.end_floor_z_m, g.floor_tol_m, g.rest_speed_m_per_s, g.settle_s - 1e-9,
+        0.5 * g.object_length_m, g.object_radius_m, float(g.rest_window_s),
+        0.5 * float(g.rest_window_s)], dtype=float)
+    S = np.zeros(_S_SIZE)
+    S[_TSUCC] = S[_T0] = S[_T1] = S[_T2] = S[_SINCE] = math.nan
+    S[_LAST_T] = -math.inf
+    cap = int(math.ceil(G[_HWIN] / tick_s)) + 4
+    return G, S, np.zeros((cap, 4)), np.zeros((cap, 4))
+
+
+def scorer_result(scorer: TrialScorer, S: np.ndarray) -> None:
+    """Write the compiled scorer's outcome (``S``) into ``scorer`` (its ``result`` then reads
+    as the reference's would)."""
+    scorer.score = float(S[_SCORE])
+    scorer.success = bool(S[_SUCC])
+    scorer.success_time_s = float(S[_TSUCC])
+    scorer._times = [float(S[_T0]), float(S[_T1]), float(S[_T2])]
+
+
+@njit(cache=True, nogil=True)
+def _speed_clear(S):
+    for i in range(8):
+        S[_SN + i] = 0.0
+    S[_LAST_T] = -math.inf
+    S[_NH] = S[_NL] = S[_OH] = S[_OL] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def _speed(t, x, y, z, G, S, RN, RO):
+    """``_WindowSpeed.update``: the two deques as rings (head index, length), the same sums."""
+    if not t > S[_LAST_T] or t - S[_LAST_T] > G[_WIN]:
+        _speed_clear(S)
+    S[_LAST_T] = t
+    cap = RN.shape[0]
+    nh, nl, oh, ol = int(S[_NH]), int(S[_NL]), int(S[_OH]), int(S[_OL])
+    if nl == cap:
+        raise RuntimeError("the scorer's window outgrew its ring (the tick changed?)")
+    j = (nh + nl) % cap
+    RN[j, 0], RN[j, 1], RN[j, 2], RN[j, 3] = t, x, y, z
+    nl += 1
+    S[_SN] += t
+    S[_SN + 1] += x
+    S[_SN + 2] += y
+    S[_SN + 3] += z
+    edge = t - G[_HWIN]
+    while RN[nh, 0] <= edge:
+        if ol == cap:
+            raise RuntimeError("the scorer's window outgrew its ring (the tick changed?)")
+        jo = (oh + ol) % cap
+        for i in range(4):
+            r = RN[nh, i]
+            RO[jo, i] = r
+            S[_SN + i] -= r
+            S[_SO + i] += r
+        ol += 1
+        nh = (nh + 1) % cap
+        nl -= 1
+    edge -= G[_HWIN]
+    while ol > 0 and RO[oh, 0] <= edge:
+        for i in range(4):
+            S[_SO + i] -= RO[oh, i]
+        oh = (oh + 1) % cap
+        ol -= 1
+    S[_NH], S[_NL], S[_OH], S[_OL] = nh, nl, oh, ol
+    if ol == 0:
+        return math.inf
+    a, b = 1.0 / nl, 1.0 / ol
+    dt = S[_SN] * a - S[_SO] * b
+    if not dt > 0.0:
+        return math.inf
+    d1 = S[_SN + 1] * a - S[_SO + 1] * b
+    d2 = S[_SN + 2] * a - S[_SO + 2] * b
+    d3 = S[_SN + 3] * a - S[_SO + 3] * b
+    return math.sqrt(d1 * d1 + d2 * d2 + d3 * d3) / dt
+
+
+@njit(cache=True, nogil=True)
+def _score(t, x, y, z, w, qx, qy, qz, hand_open, G, S, RN, RO):
+    """``TrialScorer.update`` with an orientation: the same rules; -1 for a zero quaternion."""
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z) and math.isfinite(t)):
+        S[_SINCE] = math.nan
+        _speed_clear(S)
+        return 0
+    n = w * w + qx * qx + qy * qy + qz * qz
+    if not n > 0 or not math.isfinite(n):
+        return -1
+    az = (1.0 - 2.0 * (qx * qx + qy * qy)) / n
+    half = G[_HALF]
+    a = abs(az)
+    low_z = z - a * half - G[_RAD] * math.sqrt(max(0.0, 1.0 - a * a))
+    ax = 2.0 * (qx * qz + w * qy) / n
+    ay = 2.0 * (qy * qz - w * qx) / n
+    s = -half if az >= 0 else half
+    bx, by = x + s * ax, y + s * ay
+    held = not hand_open
+    if S[_SCORE] < SCORE_LIFTED and held:
+        outside = abs(bx - G[_SX]) > G[_SHX] or abs(by - G[_SY]) > G[_SHY]
+        if low_z > G[_LIFT_Z] or (outside and low_z > G[_TABLE_LIFT]):
+            S[_SCORE] = SCORE_LIFTED
+            S[_T0] = t
+    ex, ey = G[_EX], G[_EY]
+    dx, dy = x - ex, y - ey
+    if (S[_SCORE] == SCORE_LIFTED and held and low_z > G[_TABLE_LIFT]
+            and math.sqrt(dx * dx + dy * dy) < G[_NEAR_R]):
+        S[_SCORE] = SCORE_NEAR
+        S[_T1] = t
+    speed = _speed(t, x, y, z, G, S, RN, RO) if S[_SCORE] >= SCORE_NEAR else math.inf
+    inside = (abs(x - ex) <= G[_EHX] and abs(y - ey) <= G[_EHY]
+              and abs(low_z - G[_EFLOOR]) <= G[_FTOL])
+    if S[_SCORE] >= SCORE_NEAR and inside and hand_open and speed < G[_REST]:
+        if not math.isfinite(S[_SINCE]):
+            S[_SINCE] = t
+        if t - S[_SINCE] >= G[_SETTLE]:
+            S[_SCORE] = SCORE_PLACED
+            S[_SUCC] = 1.0
+            S[_TSUCC] = t
+            S[_T2] = t
+    else:
+        S[_SINCE] = math.nan
+    return 0
+
+
+@njit(cache=True, nogil=True)
+def run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn, K, J, F, I, ctrl, act,
+              qpos, rec, side, fast, slow, rows, i_opos, i_p, strip, G, S, RN, RO):
+    """Ticks ``k`` … ``k + n − 1`` of a trial (sEMG ``emg[i]`` in tick ``k + i``; the bench's
+    noise from index ``kn``; ``t`` the physics clock, advanced by ``dt`` per step): read, control,
+    motor, ``mj_step``, record, score. Returns ``(k, kn, t, status)`` after the last tick run:
+    status 1 at a success (the loop stops in its tick), −1 for a zero object quaternion, else 0.
+    The caller keeps ``kn + n`` within the noise block. ``step`` is :data:`MJ_STEP` (an argument,
+    not a global, so that numba can cache this function's machine code)."""
+    nsd = sd.shape[0]
+    for i in range(n):
+        p, c = _bf.volts(kn, t, sd, noise, K, J)
+        kn += 1
+        ef, ex = emg[i, 0], emg[i, 1]
+        cmd = _cf._tick(t, ef, ex, p, c, F, I)
+        _bf.motor(cmd[5], ctrl, act, qpos, K, J)
+        step(m_ptr, d_ptr)
+        t += dt
+        for j in range(nsd):
+            rows[k, j] = sd[j]
+        rec[0, k] = ef
+        rec[1, k] = ex
+        rec[2, k] = cmd[1]
+        rec[3, k] = cmd[2]
+        rec[4, k] = cmd[3]
+        rec[5, k] = cmd[4]
+        rec[6, k] = cmd[5]
+        rec[7, k] = p
+        rec[8, k] = c
+        rec[9, k] = cmd[7]
+        rec[10, k] = cmd[8]
+        rec[11, k] = cmd[9]
+        rec[12, k] = cmd[10]
+        side[k] = cmd[6]
+        fast[k] = cmd[11]
+        slow[k] = cmd[12]
+        ts = k * tick_s
+        k += 1
+        tot = 0.0
+        for j in strip:
+            tot += sd[j]
+        hand_open = sd[i_p] + tot < 0.3
+        if S[_SCORE] > near or not hand_open:
+            st = _score(ts, sd[i_opos], sd[i_opos + 1], sd[i_opos + 2], sd[i_opos + 3],
+                        sd[i_opos + 4], sd[i_opos + 5], sd[i_opos + 6], hand_open, G, S, RN, RO)
+            if st < 0:
+                return k, kn, t, st
+            if S[_SUCC] != 0.0:
+                return k, kn, t, 1
+    return k, kn, t, 0
