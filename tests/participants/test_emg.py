@@ -85,3 +85,53 @@ def test_drift_raises_rest_envelope():
 def test_bad_intent_rejected():
     with pytest.raises(ValueError, match="not finite"):
         _synth().synthesise(float("nan"), 0.0, 10)
+
+
+class _NumpyReference:
+    """The block arithmetic of EmgSynth.synthesise written with numpy (the compiled samples'
+    reference): same noise rows, same drift grid; explicit crosstalk sums (a BLAS product may
+    fuse multiply-adds)."""
+
+    def __init__(self, synth):
+        self.s = synth
+
+    def synthesise(self, u_f, u_x, n):
+        s = self.s
+        intent = np.clip([u_f, u_x], 0.0, 1.0)
+        a0 = s._act
+        tau = np.where(intent >= a0, s.p.tau_on_s, s.p.tau_off_s)
+        k = np.arange(1, n + 1)[:, None] * s.dt
+        act = intent + (a0 - intent) * np.exp(-k / tau)
+        bi = s._noise_rows(n)
+        rows = s._buf[bi:bi + n]
+        src = rows[:, :2] * np.sqrt(act) * s._mvc
+        mix = s._mix
+        elec = np.column_stack((src[:, 0] * mix[0, 0] + src[:, 1] * mix[0, 1],
+                                src[:, 0] * mix[1, 0] + src[:, 1] * mix[1, 1]))
+        out = np.empty((n, 2))
+        i = 0
+        while i < n:
+            j = min(n, i + s.DRIFT_STEP - s._n_done % s.DRIFT_STEP)
+            gain = np.array([np.exp(g) for g in s.log_gain.tolist()])
+            out[i:j] = elec[i:j] * gain + rows[i:j, 2:4] * (s.drift_floor * s._mvc) + rows[i:j, 4:]
+            s._n_done += j - i
+            if s._n_done % s.DRIFT_STEP == 0:
+                s._advance_drift()
+            i = j
+        s._bi = bi + n
+        s._act = act[-1].copy()
+        return out
+
+
+def test_compiled_samples_equal_the_numpy_reference():
+    kw = dict(crosstalk_fx=0.23, crosstalk_xf=0.17, offset_walk_per_sqrt_10min=0.3,
+              gain_walk_per_sqrt_h=2.0)
+    fast, ref = _synth(3, **kw), _NumpyReference(_synth(3, **kw))
+    r = np.random.default_rng(9)
+    for i in range(1500):
+        n = int(r.integers(1, 250)) if i % 7 == 0 else 10
+        f, x = r.uniform(-0.1, 1.1, 2)
+        a, b = fast.synthesise(f, x, n), ref.synthesise(f, x, n)
+        assert np.array_equal(a, b), (i, n)
+    assert np.array_equal(fast.activation, ref.s.activation)
+    assert np.array_equal(fast.log_gain, ref.s.log_gain) and fast._n_done == ref.s._n_done

@@ -185,8 +185,8 @@ def test_participants_sees_only_what_a_person_senses():
                 names = [node.module]
             for n in names:
                 top = n.split(".")[0]
-                assert top in {"numpy", "scipy", "math", "dataclasses", "collections", "enum",
-                               "__future__", "myotact", "typing"}, (f.name, n)
+                assert top in {"numpy", "scipy", "numba", "math", "dataclasses", "collections",
+                               "enum", "__future__", "myotact", "typing"}, (f.name, n)
                 if top == "myotact":
                     assert any(n == a or n.startswith(a + ".") for a in allowed), (f.name, n)
 

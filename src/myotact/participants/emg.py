@@ -20,13 +20,18 @@ Model (per channel, sample rate 1 kHz, causal, chunkable, seeded):
 
 The block call ``synthesise(intent_flexor, intent_extensor, n)`` returns an (n, 2) float array of
 amplifier output volts. Calling it in chunks gives exactly what it gives in one call with the
-same intents per chunk (all state — filters, activations, drift — is carried).
+same intents per chunk (all state — filters, activations, drift — is carried). The per-sample
+arithmetic of a block (activation, amplitude, crosstalk, gain, floor) is one compiled call
+(:func:`_samples`, numba); the noise is shaped by scipy 2000 samples at a time and the drift
+advanced by numpy between calls.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy import signal
 
 __all__ = ["EmgParams", "EmgSynth", "shwedyk_filter"]
@@ -94,6 +99,7 @@ class EmgSynth:
         self._bi = 0
         self._mvc = np.array([params.mvc_rms_flexor_v, params.mvc_rms_extensor_v])
         self._mix = np.array([[1.0, params.crosstalk_fx], [params.crosstalk_xf, 1.0]])
+        self._decays: dict = {}
         self.log_gain = np.zeros(2)
         self.drift_floor = np.zeros(2)      # fraction of MVC RMS
         self.t_s = 0.0
@@ -130,51 +136,56 @@ class EmgSynth:
         self._buf = np.hstack((shaped, base))
         self._bi = 0
 
-    def _noise(self, n: int):
-        """The next n samples of shaped unit noise (n, 4) and baseline noise (n, 2)."""
-        parts = []
-        need = n
-        while need > 0:
-            if self._bi >= self._buf.shape[0]:
+    def _noise_rows(self, n: int) -> int:
+        """Index in ``_buf`` of the next ``n`` noise rows (shaped 0–3, baseline 4–5), refilled
+        (the unused rest first) when fewer are left: the same rows, in the same order, for any
+        chunking."""
+        if self._bi + n > self._buf.shape[0]:
+            rest = self._buf[self._bi:]
+            while rest.shape[0] < n:
                 self._refill()
-            j = min(self._buf.shape[0], self._bi + need)
-            parts.append(self._buf[self._bi:j])
-            need -= j - self._bi
-            self._bi = j
-        b = parts[0] if len(parts) == 1 else np.vstack(parts)
-        return b[:, :4], b[:, 4:]
+                rest = np.vstack((rest, self._buf))
+            self._buf, self._bi = rest, 0
+        return self._bi
 
-    def _activation_block(self, intent: np.ndarray, n: int) -> np.ndarray:
-        """(n, 2) activations for intents held constant over the block (exact solution)."""
-        a0 = self._act
-        tau = np.where(intent >= a0, self.p.tau_on_s, self.p.tau_off_s)
-        k = np.arange(1, n + 1)[:, None] * self.dt
-        act = intent + (a0 - intent) * np.exp(-k / tau)
-        self._act = act[-1].copy()
-        return act
+    def _decay(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """exp(−k·dt/τ) for k = 1 … n, for the onset and the offset time constant."""
+        tab = self._decays.get(n)
+        if tab is None:
+            k = np.arange(1, n + 1) * self.dt
+            tab = self._decays[n] = (np.exp(-k / self.p.tau_on_s), np.exp(-k / self.p.tau_off_s))
+        return tab
 
     def synthesise(self, intent_flexor: float, intent_extensor: float, n: int) -> np.ndarray:
         """The next ``n`` samples (V) of (flexor, extensor) electrode output."""
-        intent = np.clip(np.array([intent_flexor, intent_extensor], dtype=float), 0.0, 1.0)
-        if not np.all(np.isfinite(intent)):
-            raise ValueError(f"intent {intent} is not finite")
-        act = self._activation_block(intent, n)
-        shaped, base = self._noise(n)
-        src = shaped[:, :2] * np.sqrt(act) * self._mvc            # muscle sources
-        elec = src @ self._mix.T                                   # crosstalk
-        # drift: piecewise constant on the absolute DRIFT_STEP grid
+        u_f, u_x = float(intent_flexor), float(intent_extensor)
+        if not (math.isfinite(u_f) and math.isfinite(u_x)):
+            raise ValueError(f"intent ({u_f}, {u_x}) is not finite")
+        u_f = 0.0 if u_f < 0.0 else 1.0 if u_f > 1.0 else u_f
+        u_x = 0.0 if u_x < 0.0 else 1.0 if u_x > 1.0 else u_x
+        n = int(n)
         out = np.empty((n, 2))
+        if n <= 0:
+            return out
+        on, off = self._decay(n)
+        a_f, a_x = self._act.tolist()
+        dec_f = on if u_f >= a_f else off          # onset faster than offset
+        dec_x = on if u_x >= a_x else off
+        bi = self._noise_rows(n)
+        # drift: piecewise constant on the absolute DRIFT_STEP grid (advanced between calls)
         i = 0
         while i < n:
-            to_next = self.DRIFT_STEP - (self._n_done % self.DRIFT_STEP)
-            j = min(n, i + to_next)
-            gain = np.exp(self.log_gain)
-            floor = self.drift_floor * self._mvc
-            out[i:j] = elec[i:j] * gain + shaped[i:j, 2:] * floor + base[i:j]
+            g_f, g_x = self.log_gain.tolist()
+            j = _samples(out, i, n, u_f, u_x, a_f, a_x, dec_f, dec_x, self._buf, bi,
+                         self._mvc, self._mix, math.exp(g_f), math.exp(g_x),
+                         self.drift_floor * self._mvc, self._n_done, self.DRIFT_STEP)
             self._n_done += j - i
             if self._n_done % self.DRIFT_STEP == 0:
                 self._advance_drift()
             i = j
+        self._bi = bi + n
+        self._act = np.array([u_f + (a_f - u_f) * float(dec_f[n - 1]),
+                              u_x + (a_x - u_x) * float(dec_x[n - 1])])
         self.t_s += n * self.dt
         return out
 
@@ -185,3 +196,27 @@ class EmgSynth:
         out = [self.synthesise(intent_flexor, intent_extensor, min(block, n - i))
                for i in range(0, n, block)]
         return np.concatenate(out) if out else np.zeros((0, 2))
+
+
+@njit(cache=True, nogil=True)
+def _samples(out, i, n, u_f, u_x, a_f, a_x, dec_f, dec_x, buf, bi, mvc, mix, gain_f, gain_x,
+             floor, n_done, step):
+    """Samples ``i`` … of a block into ``out``, up to the block's end or the end of the current
+    drift step (``n_done`` samples done, a step every ``step``); returns the next index.
+
+    Per sample and channel: activation ``u + (a0 − u)·exp(−k·dt/τ)`` (``dec``), source
+    ``noise·sqrt(activation)·MVC``, crosstalk ``mix · sources``, then
+    ``electrode·gain + noise'·floor + baseline``."""
+    while i < n:
+        r = bi + i
+        s_f = buf[r, 0] * math.sqrt(u_f + (a_f - u_f) * dec_f[i]) * mvc[0]
+        s_x = buf[r, 1] * math.sqrt(u_x + (a_x - u_x) * dec_x[i]) * mvc[1]
+        e_f = s_f * mix[0, 0] + s_x * mix[0, 1]
+        e_x = s_f * mix[1, 0] + s_x * mix[1, 1]
+        out[i, 0] = e_f * gain_f + buf[r, 2] * floor[0] + buf[r, 4]
+        out[i, 1] = e_x * gain_x + buf[r, 3] * floor[1] + buf[r, 5]
+        i += 1
+        n_done += 1
+        if n_done % step == 0:
+            return i
+    return i
