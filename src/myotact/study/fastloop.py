@@ -22,14 +22,17 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 from numba import njit
 
 from myotact.bench import fast as _bf
 from myotact.control import fast as _cf
+from myotact.signals import TICK_S
 from myotact.study.scoring import SCORE_LIFTED, SCORE_NEAR, SCORE_PLACED, TrialScorer
 
-__all__ = ["AVAILABLE", "MJ_STEP", "REC_FIELDS", "run_ticks", "scorer_arrays", "scorer_result"]
+__all__ = ["AVAILABLE", "MJ_STEP", "REC_FIELDS", "CompiledTicks", "SensorTap", "run_ticks",
+           "scorer_arrays", "scorer_result"]
 
 #: the per-tick float records, rows of one (len(REC_FIELDS), n) array, in this order
 REC_FIELDS = ("emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close", "u_open",
@@ -234,3 +237,81 @@ def run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn,
             if S[_SUCC] != 0.0:
                 return k, kn, t, 1
     return k, kn, t, 0
+
+
+class SensorTap:
+    """Fast per-tick access to the bench's motion capture and true sensor forces (recording and
+    scoring only): one copy of MuJoCo's sensordata per tick, decoded after the trial."""
+
+    def __init__(self, bench):
+        m = bench.model
+        adr = lambda name: int(m.sensor_adr[m.sensor(name).id])   # noqa: E731
+        self.sd = bench.data.sensordata
+        self.n = int(self.sd.shape[0])
+        self.i_opos = adr("object_pos")
+        if adr("object_quat") != self.i_opos + 3:
+            raise RuntimeError("bench sensors object_pos and object_quat are not adjacent")
+        self.i_pressure = adr("thumb_pressure")
+        self.i_ftip, self.i_ttip = adr("finger_tip_pos"), adr("thumb_tip_pos")
+        self.i_pfz = adr("plate_force") + 2
+        touch = [int(m.sensor_adr[i]) for i in range(m.nsensor)
+                 if m.sensor_type[i] == mujoco.mjtSensor.mjSENS_TOUCH
+                 and int(m.sensor_adr[i]) != self.i_pressure]
+        self.strip = np.array(sorted(touch), dtype=np.int64)
+        # tare of the force plate: the bench's own tared reading at this instant
+        self.tare_z = float(self.sd[self.i_pfz]) - float(bench.truth().plate_force_n)
+
+
+class CompiledTicks:
+    """A trial's ticks between two decisions as :func:`run_ticks` calls, on the bench's and the
+    controller's own arrays (:class:`~myotact.control.fast.FastController` on a compiled
+    ``Bench``), recording into the given arrays and scoring with ``scorer`` (reset).
+
+        ticks = CompiledTicks(bench, controller, scorer, rec, side, fast, slow, rows, tap, near)
+        k, success = ticks.run(k, n, emg_block)     # after each decision
+        ticks.finish()                              # the outcome into ``scorer``
+
+    ``rec`` is (len(REC_FIELDS), n_max), ``side``/``fast``/``slow`` int8 (n_max,), ``rows``
+    (n_max, tap.n); ``near``: the score above which the scorer runs with the hand open."""
+
+    def __init__(self, bench, controller, scorer, rec, side, fast, slow, rows, tap: SensorTap,
+                 near: float):
+        if not AVAILABLE:
+            raise RuntimeError("MuJoCo's shared library was not found: the compiled trial loop "
+                               "is unavailable (run the Python loop)")
+        m, d = bench.model, bench.data
+        self.bench, self.data, self.scorer = bench, d, scorer
+        self.dt = float(m.opt.timestep)
+        self.G, self.S, self.RN, self.RO = scorer_arrays(scorer, TICK_S)
+        self.args = (TICK_S, near, m._address, d._address, d.sensordata)
+        self.state = (bench._K, bench._J, controller._F, controller._I, d.ctrl, d.act, d.qpos,
+                      rec, side, fast, slow, rows, tap.i_opos, tap.i_pressure, tap.strip,
+                      self.G, self.S, self.RN, self.RO)
+
+    def run(self, k: int, n: int, block) -> tuple[int, bool]:
+        """Ticks ``k`` … ``k + n − 1`` with the sEMG ``block`` (n, 2); ``(next k, success)``."""
+        block = np.ascontiguousarray(block, dtype=float)
+        b, d = self.bench, self.data
+        i = 0
+        while i < n:
+            noise, kn, m = b._noise_span(n - i)
+            k1, kn, t1, status = run_ticks(MJ_STEP, k, m, block[i:i + m], d.time, self.dt,
+                                           *self.args, noise, kn, *self.state)
+            b._k = kn
+            b._motor = float(b._K[MOTOR_K])
+            i += k1 - k
+            k = k1
+            if d.time != t1:
+                raise RuntimeError(f"the compiled trial loop's clock {t1!r} s differs from "
+                                   f"MuJoCo's {d.time!r} s (an integrator that does not add "
+                                   "opt.timestep per step?)")
+            if status < 0:
+                raise ValueError("object_quat: expected a non-zero unit quaternion (w, x, y, z)"
+                                 f" at t = {d.time:.3f} s")
+            if status == 1:
+                return k, True
+        return k, False
+
+    def finish(self) -> None:
+        """The scorer's state back into the :class:`TrialScorer`."""
+        scorer_result(self.scorer, self.S)

@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 
 from myotact.control import CalibrationError, EnvelopeFilter, TactorSynth, calibrate
@@ -174,7 +173,7 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
     k = 0
     success = False
     tick = device.tick
-    tap = _SensorTap(bench)
+    tap = fastloop.SensorTap(bench)
     rows = np.empty((n_max, tap.n))
     sd = tap.sd
     io, ip, strip = tap.i_opos, tap.i_pressure, tap.strip
@@ -185,7 +184,7 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
     near = 2.0 / 3.0 - 1e-9
     compiled = (fastloop.AVAILABLE and type(controller) is FastController and bench.compiled)
     if compiled:
-        loop = _CompiledLoop(bench, controller, scorer, rec, side, fast, slow, rows, tap, near)
+        loop = fastloop.CompiledTicks(bench, controller, scorer, rec, side, fast, slow, rows, tap, near)
     while k < n_max:
         t = k * TICK_S
         if k % period == 0:
@@ -300,72 +299,3 @@ def _transitions(phases):
         if not out or out[-1][1] != ph:
             out.append((t, ph))
     return out
-
-
-class _CompiledLoop:
-    """The ticks between two decisions as :func:`myotact.study.fastloop.run_ticks` calls, on the
-    bench's and the controller's own arrays (the same results as the Python ticks above)."""
-
-    def __init__(self, bench, controller, scorer, rec, side, fast, slow, rows, tap, near):
-        m, d = bench.model, bench.data
-        self.bench, self.data, self.scorer = bench, d, scorer
-        self.dt = float(m.opt.timestep)
-        self.G, self.S, self.RN, self.RO = fastloop.scorer_arrays(scorer, TICK_S)
-        self.args = (TICK_S, near, m._address, d._address, d.sensordata)
-        self.state = (bench._K, bench._J, controller._F, controller._I, d.ctrl, d.act, d.qpos,
-                      rec, side, fast, slow, rows, tap.i_opos, tap.i_pressure,
-                      np.ascontiguousarray(tap.strip, dtype=np.int64),
-                      self.G, self.S, self.RN, self.RO)
-
-    def run(self, k: int, n: int, block) -> tuple[int, bool]:
-        """Ticks ``k`` … ``k + n − 1`` with the sEMG ``block``; ``(next k, success)``."""
-        block = np.ascontiguousarray(block, dtype=float)
-        b, d = self.bench, self.data
-        i = 0
-        while i < n:
-            noise, kn, m = b._noise_span(n - i)
-            k1, kn, t1, status = fastloop.run_ticks(
-                fastloop.MJ_STEP, k, m, block[i:i + m], d.time, self.dt, *self.args, noise, kn, *self.state)
-            b._k = kn
-            b._motor = float(b._K[fastloop.MOTOR_K])
-            i += k1 - k
-            k = k1
-            if d.time != t1:
-                raise RuntimeError(f"the compiled trial loop's clock {t1!r} s differs from "
-                                   f"MuJoCo's {d.time!r} s (an integrator that does not add "
-                                   "opt.timestep per step?)")
-            if status < 0:
-                raise ValueError("object_quat: expected a non-zero unit quaternion (w, x, y, z)"
-                                 f" at t = {d.time:.3f} s")
-            if status == 1:
-                return k, True
-        return k, False
-
-    def finish(self) -> None:
-        """The scorer's state back into the :class:`TrialScorer`."""
-        fastloop.scorer_result(self.scorer, self.S)
-
-
-class _SensorTap:
-    """Fast per-tick access to the bench's motion capture and true sensor forces (recording and
-    scoring only): one copy of MuJoCo's sensordata per tick, decoded after the trial."""
-
-    def __init__(self, bench):
-
-        m = bench.model
-        adr = lambda name: int(m.sensor_adr[m.sensor(name).id])   # noqa: E731
-        self.sd = bench.data.sensordata
-        self.n = int(self.sd.shape[0])
-        self.i_opos = adr("object_pos")
-        if adr("object_quat") != self.i_opos + 3:
-            raise RuntimeError("bench sensors object_pos and object_quat are not adjacent")
-        self.i_pressure = adr("thumb_pressure")
-        self.i_ftip, self.i_ttip = adr("finger_tip_pos"), adr("thumb_tip_pos")
-        self.i_pfz = adr("plate_force") + 2
-        touch = [int(m.sensor_adr[i]) for i in range(m.nsensor)
-                 if m.sensor_type[i] == mujoco.mjtSensor.mjSENS_TOUCH
-                 and int(m.sensor_adr[i]) != self.i_pressure]
-        self.strip = np.array(sorted(touch), dtype=int)
-        # tare of the force plate: the bench's own tared reading at this instant
-        self.tare_z = float(self.sd[self.i_pfz]) - float(bench.truth().plate_force_n)
-
