@@ -5,7 +5,8 @@
 One scripted pick-and-place trial (reach, close by sEMG, lift, carry 17.5 cm, set down, open,
 withdraw; about 8 s simulated) runs as a closed loop, per 1 ms tick:
 
-    bench.set_wrist_target(...)          # the participant's arm (a precomputed path)
+    bench.set_wrist_target(...)          # the participant's arm (a precomputed path), every
+                                         # --period ticks (10: the policy period of a study)
     frame = device.read()                # sEMG sample + sensor volts (divider, strip, noise, ADC)
     command = controller.step(frame)     # the compiled tick (control.fast.FastController,
                                          # what the simulated study runs) or the reference
@@ -16,7 +17,9 @@ The bench's own per-tick path (sensor volts, motor rules, the arm's force limit)
 (``Bench(compiled=True)``, the default) or as its Python reference (``compiled=False``); five
 closed loops are timed: ``device.tick(controller)`` (read → step → write as one compiled call),
 everything compiled in three calls, the reference controller, the reference bench, both
-references.
+references; and a sixth, the simulated study's: :class:`myotact.study.fastloop.CompiledTicks`,
+which runs the ticks between two wrist targets as one compiled call (sensor volts, controller,
+motor, MuJoCo's ``mj_step``, the recording of every signal and the trial's scorer).
 
 The wrist targets and motor commands of that run are recorded and replayed as the *bare*
 baseline: the same trajectory, the same contacts, only ``mj_step`` and the two array writes.
@@ -49,6 +52,8 @@ from myotact.devices.bench import BenchDevice  # noqa: E402
 
 from myotact.control import Controller  # noqa: E402
 from myotact.control.fast import FastController  # noqa: E402
+from myotact.study import fastloop  # noqa: E402
+from myotact.study.scoring import ScoringGeometry, TrialScorer  # noqa: E402
 
 
 def min_jerk(a, b, n):
@@ -89,7 +94,7 @@ def script(bench: Bench, rng: np.random.Generator):
     return path, emg
 
 
-def closed_loop(cfg, condition, seed, path, emg):
+def closed_loop(cfg, condition, seed, path, emg, period):
     bench = Bench(cfg, seed=seed)
     ctrl = Controller(cfg, condition)
     dev = BenchDevice(bench, None)
@@ -101,7 +106,8 @@ def closed_loop(cfg, condition, seed, path, emg):
     rows = path.tolist()
     t0 = time.perf_counter()
     for k in range(n):
-        bench.set_wrist_target(rows[k])
+        if k % period == 0:
+            bench.set_wrist_target(rows[k])
         dev.write(ctrl.step(dev.read()))
         rec_mocap[k] = d.mocap_pos[0]      # recording for the bare replay (not timed below)
         rec_ctrl[k] = d.ctrl[0]
@@ -109,8 +115,8 @@ def closed_loop(cfg, condition, seed, path, emg):
     return bench, wall, rec_mocap, rec_ctrl
 
 
-def closed_loop_timed(cfg, condition, seed, path, emg, cls=FastController, compiled=True,
-                      fused=False):
+def closed_loop_timed(cfg, condition, seed, path, emg, period, cls=FastController,
+                      compiled=True, fused=False):
     bench = Bench(cfg, seed=seed, compiled=compiled)
     ctrl = cls(cfg, condition)
     dev = BenchDevice(bench, None)
@@ -119,13 +125,28 @@ def closed_loop_timed(cfg, condition, seed, path, emg, cls=FastController, compi
     step, read, write, target = ctrl.step, dev.read, dev.write, bench.set_wrist_target
     tick = dev.tick
     c0, t0 = time.thread_time(), time.perf_counter()
-    if fused:
-        for k in range(len(rows)):
+    if fused == "trial loop":
+        n = len(rows)
+        tap = fastloop.SensorTap(bench)
+        rec = np.zeros((len(fastloop.REC_FIELDS), n))
+        flags = [np.zeros(n, np.int8) for _ in range(3)]
+        scorer = TrialScorer(ScoringGeometry.from_bench(bench, cfg.study))
+        ticks = fastloop.CompiledTicks(bench, ctrl, scorer, rec, *flags, np.empty((n, tap.n)),
+                                       tap, 2.0 / 3.0 - 1e-9)
+        k = 0
+        while k < n:
             target(rows[k])
+            k, _ = ticks.run(k, min(period, n - k), emg[k:k + period])
+        ticks.finish()
+    elif fused:
+        for k in range(len(rows)):
+            if k % period == 0:
+                target(rows[k])
             tick(ctrl)
     else:
         for k in range(len(rows)):
-            target(rows[k])
+            if k % period == 0:
+                target(rows[k])
             write(step(read()))
     return bench, time.perf_counter() - t0, time.thread_time() - c0
 
@@ -164,13 +185,16 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--condition", default="tactile", choices=("standard", "tactile"))
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--period", type=int, default=10,
+                    help="ticks between two wrist targets (default 10, a study's policy period)")
     args = ap.parse_args()
     cfg = Config.default()
     rng = np.random.default_rng(args.seed)
     b0 = Bench(cfg, seed=args.seed)
     path, emg = script(b0, rng)
     n = len(path)
-    bench, _, rec_mocap, rec_ctrl = closed_loop(cfg, args.condition, args.seed, path, emg)
+    bench, _, rec_mocap, rec_ctrl = closed_loop(cfg, args.condition, args.seed, path, emg,
+                                                args.period)
     tr = bench.truth()
     g = bench.geometry
     placed = np.linalg.norm(tr.object_pos[:2] - g.end_bin_centre[:2]) < 0.01 and \
@@ -182,6 +206,7 @@ def main() -> None:
           f"object placed in the end bin: {placed}; warnings: {bench.warnings() or 'none'}")
 
     variants = {            # name: (controller, compiled bench, device.tick)
+        "compiled trial loop": (FastController, True, "trial loop"),
         "fused device.tick": (FastController, True, True),
         "all compiled": (FastController, True, False),
         "reference controller": (Controller, True, False),
@@ -196,8 +221,8 @@ def main() -> None:
         walls["bare"].append(w)
         cpus["bare"].append(c)
         for name, (cls, compiled, fused) in variants.items():
-            b, w, c = closed_loop_timed(cfg, args.condition, args.seed, path, emg, cls,
-                                        compiled, fused)
+            b, w, c = closed_loop_timed(cfg, args.condition, args.seed, path, emg, args.period,
+                                        cls, compiled, fused)
             walls[name].append(w)
             cpus[name].append(c)
             finals[name] = b.object_pose()[0].tolist()
@@ -220,9 +245,10 @@ def main() -> None:
           f"{wbb / n * 1e6:.1f} µs/tick wall)")
 
     # breakdown on the grasped object (the contact-rich state of most of a trial)
-    bench2, *_ = closed_loop_timed(cfg, args.condition, args.seed, path[:2500], emg[:2500])
+    bench2, *_ = closed_loop_timed(cfg, args.condition, args.seed, path[:2500], emg[:2500],
+                                   args.period)
     ref2, *_ = closed_loop_timed(cfg, args.condition, args.seed, path[:2500], emg[:2500],
-                                 compiled=False)
+                                 args.period, compiled=False)
     ctrl = Controller(cfg, args.condition)
     fast = FastController(cfg, args.condition)
     dev = BenchDevice(bench2, lambda t: (0.0, 0.0))

@@ -144,6 +144,8 @@ def _speed(t, x, y, z, G, S, RN, RO):
 @njit(cache=True, nogil=True)
 def _score(t, x, y, z, w, qx, qy, qz, hand_open, G, S, RN, RO):
     """``TrialScorer.update`` with an orientation: the same rules; -1 for a zero quaternion."""
+    if S[_SUCC] != 0.0:
+        return 0
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z) and math.isfinite(t)):
         S[_SINCE] = math.nan
         _speed_clear(S)
@@ -193,10 +195,12 @@ def run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn,
     """Ticks ``k`` … ``k + n − 1`` of a trial (sEMG ``emg[i]`` in tick ``k + i``; the bench's
     noise from index ``kn``; ``t`` the physics clock, advanced by ``dt`` per step): read, control,
     motor, ``mj_step``, record, score. Returns ``(k, kn, t, status)`` after the last tick run:
-    status 1 at a success (the loop stops in its tick), −1 for a zero object quaternion, else 0.
+    status 1 at a success (the loop stops in its tick; once placed, later calls run on), −1 for a
+    zero object quaternion, else 0.
     The caller keeps ``kn + n`` within the noise block. ``step`` is :data:`MJ_STEP` (an argument,
     not a global, so that numba can cache this function's machine code)."""
     nsd = sd.shape[0]
+    placed = S[_SUCC] != 0.0
     for i in range(n):
         p, c = _bf.volts(kn, t, sd, noise, K, J)
         kn += 1
@@ -234,7 +238,7 @@ def run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn,
                         sd[i_opos + 4], sd[i_opos + 5], sd[i_opos + 6], hand_open, G, S, RN, RO)
             if st < 0:
                 return k, kn, t, st
-            if S[_SUCC] != 0.0:
+            if S[_SUCC] != 0.0 and not placed:
                 return k, kn, t, 1
     return k, kn, t, 0
 
