@@ -32,7 +32,7 @@ from myotact.signals import TICK_S
 from myotact.study.scoring import SCORE_LIFTED, SCORE_NEAR, SCORE_PLACED, TrialScorer
 
 __all__ = ["AVAILABLE", "MJ_STEP", "REC_FIELDS", "CompiledTicks", "SensorTap", "run_ticks",
-           "scorer_arrays", "scorer_result"]
+           "scorer_arrays", "scorer_result", "tactor_window"]
 
 #: the per-tick float records, rows of one (len(REC_FIELDS), n) array, in this order
 REC_FIELDS = ("emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close", "u_open",
@@ -82,6 +82,30 @@ def scorer_result(scorer: TrialScorer, S: np.ndarray) -> None:
     scorer.success = bool(S[_SUCC])
     scorer.success_time_s = float(S[_TSUCC])
     scorer._times = [float(S[_T0]), float(S[_T1]), float(S[_T2])]
+
+
+_AMP, _HZ, _ENV = (REC_FIELDS.index(f) for f in ("tactor_amp", "tactor_hz", "tactor_env"))
+
+
+@njit(cache=True, nogil=True)
+def tactor_window(rec, k0, k):
+    """What the tactor did in ticks ``k0`` … ``k − 1`` (the last policy period), from the
+    records ``rec``: ``(max amplitude, last frequency, min envelope, max envelope)``; zeros when
+    the window is empty."""
+    if k <= k0:
+        return 0.0, 0.0, 0.0, 0.0
+    amp = rec[_AMP, k0]
+    lo = hi = rec[_ENV, k0]
+    for i in range(k0 + 1, k):
+        a = rec[_AMP, i]
+        if a > amp:
+            amp = a
+        e = rec[_ENV, i]
+        if e < lo:
+            lo = e
+        if e > hi:
+            hi = e
+    return amp, rec[_HZ, k - 1], lo, hi
 
 
 @njit(cache=True, nogil=True)

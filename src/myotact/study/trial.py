@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from myotact.bench.bench import BenchProprioception
 from myotact.control import CalibrationError, EnvelopeFilter, TactorSynth, calibrate
 from myotact.control.fast import FastController
 from myotact.devices.bench import BenchDevice
@@ -94,6 +95,9 @@ def _get(obj, *names, default=None):
 
 def _proprio(raw, t: float):
     """The bench's proprioception → the participant's :class:`Proprioception`."""
+    if type(raw) is BenchProprioception:
+        return Proprioception(t, raw.wrist_pos, raw.wrist_force_n, raw.finger_speed_m_s,
+                              bool(raw.stalled), bool(raw.object_fell))
     pos = np.asarray(_get(raw, "wrist_pos", "wrist_pos_m"), float)
     force = np.asarray(_get(raw, "wrist_force_n", "wrist_force", "resistance_n",
                             default=np.zeros(3)), float)
@@ -188,13 +192,7 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
     while k < n_max:
         t = k * TICK_S
         if k % period == 0:
-            k0 = max(0, k - period)
-            if k > 0:
-                a_amp = float(amp_a[k0:k].max())
-                a_hz = float(hz_a[k - 1])
-                e_lo, e_hi = float(env_a[k0:k].min()), float(env_a[k0:k].max())
-            else:
-                a_amp = a_hz = e_lo = e_hi = 0.0
+            a_amp, a_hz, e_lo, e_hi = fastloop.tactor_window(rec, max(0, k - period), k)
             pr = _proprio(bench.proprioception(), t)
             act = participant.act(pr, a_amp, a_hz, e_lo, e_hi, trial_over=False)
             bench.set_wrist_target(act.wrist_pos, act.wrist_quat)
