@@ -115,8 +115,14 @@ class _NumpyReference:
             gain = np.array([np.exp(g) for g in s.log_gain.tolist()])
             out[i:j] = elec[i:j] * gain + rows[i:j, 2:4] * (s.drift_floor * s._mvc) + rows[i:j, 4:]
             s._n_done += j - i
-            if s._n_done % s.DRIFT_STEP == 0:
-                s._advance_drift()
+            if s._n_done % s.DRIFT_STEP == 0:          # the drift's step
+                dt_s = s.DRIFT_STEP * s.dt
+                p = s.p
+                z = s._rng_drift.standard_normal(4)
+                s.log_gain += p.gain_walk_per_sqrt_h * np.sqrt(dt_s / 3600.0) * z[:2]
+                s.drift_floor += (p.offset_bias_per_10min * dt_s / 600.0
+                                  + p.offset_walk_per_sqrt_10min * np.sqrt(dt_s / 600.0) * z[2:])
+                np.clip(s.drift_floor, 0.0, 1.0, out=s.drift_floor)
             i = j
         s._bi = bi + n
         s._act = act[-1].copy()
@@ -135,3 +141,4 @@ def test_compiled_samples_equal_the_numpy_reference():
         assert np.array_equal(a, b), (i, n)
     assert np.array_equal(fast.activation, ref.s.activation)
     assert np.array_equal(fast.log_gain, ref.s.log_gain) and fast._n_done == ref.s._n_done
+    assert np.array_equal(fast.drift_floor, ref.s.drift_floor) and np.any(fast.drift_floor > 0)

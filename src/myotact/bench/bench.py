@@ -192,6 +192,7 @@ class Bench:
         self._noise_a = np.zeros(2 * _NOISE_BLOCK)
         self._k = _NOISE_BLOCK
         self._sd = self.data.sensordata
+        self._vmax = cfg.finger_speed_m_s
         self._strip_coords = self._strip_coord.tolist()
         self._mocap_pos = self.data.mocap_pos[0]
         # the MuJoCo arrays the compiled path writes (views of mjData: stable for its life)
@@ -574,9 +575,10 @@ class Bench:
         # equality rows come first, in the order of the equalities: the coupling's one row,
         # then the weld's six (3 translational first)
         i = self._weld_row
-        if i + 3 <= n and d.efc_type[i] == _EQ and d.efc_id[i] == self._weld_id \
-                and d.efc_id[i + 2] == self._weld_id:
-            return d.efc_force[i:i + 3].copy()
+        if i + 3 <= n and d.efc_type[i] == _EQ:
+            ids = d.efc_id
+            if ids[i] == self._weld_id and ids[i + 2] == self._weld_id:
+                return d.efc_force[i:i + 3].copy()
         rows = np.flatnonzero((d.efc_type[:n] == _EQ) & (d.efc_id[:n] == self._weld_id))
         if len(rows) < 3:
             return np.zeros(3)
@@ -585,21 +587,16 @@ class Bench:
 
     def proprioception(self) -> BenchProprioception:
         """What the person senses: own wrist pose and load, the motor's sound, a stall."""
-        sd = self.data.sensordata
+        sd = self._sd
         speed = float(sd[self._i_fspeed]) * self.finger_length_m
-        vmax = self.config.bench.finger_speed_m_s
+        vmax = self._vmax
         sound = min(1.0, abs(speed) / vmax)
-        stalled = abs(self._motor) > 0.05 and abs(speed) < 0.1 * abs(self._motor) * vmax
-        return BenchProprioception(
-            t=float(self.data.time),
-            wrist_pos=sd[self._i_wpos:self._i_wpos + 3].copy(),
-            wrist_quat=sd[self._i_wquat:self._i_wquat + 4].copy(),
-            wrist_force_n=self.wrist_force(),
-            finger_speed_m_s=speed,
-            motor_sound=sound,
-            stalled=stalled,
-            object_fell=bool(sd[self._i_opos + 2] < self._floor_sound_z),
-        )
+        motor = abs(self._motor)
+        stalled = motor > 0.05 and abs(speed) < 0.1 * motor * vmax
+        i, j = self._i_wpos, self._i_wquat
+        return BenchProprioception(self.data.time, sd[i:i + 3].copy(), sd[j:j + 4].copy(),
+                                   self.wrist_force(), speed, sound, stalled,
+                                   bool(sd[self._i_opos + 2] < self._floor_sound_z))
 
     def contacts(self) -> list[TrueContact]:
         """Every contact of the hand, with its strip location (Python scan: diagnostics only)."""

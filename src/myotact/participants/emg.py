@@ -102,6 +102,9 @@ class EmgSynth:
         self._decays: dict = {}
         self.log_gain = np.zeros(2)
         self.drift_floor = np.zeros(2)      # fraction of MVC RMS
+        self._zdrift = np.zeros((0, 4))
+        self._zi = 0
+        self._cdrift = self._drift_constants()
         self.t_s = 0.0
 
     # -- state ----------------------------------------------------------------------------
@@ -113,14 +116,26 @@ class EmgSynth:
     #: drift is updated on a fixed grid of this many samples (100 ms at 1 kHz)
     DRIFT_STEP = 100
 
-    def _advance_drift(self) -> None:
+    def _drift_constants(self) -> tuple[float, float, float]:
+        """Per drift step: σ of the log gain's step, the floor's mean step and its σ."""
         dt_s = self.DRIFT_STEP * self.dt
         p = self.p
-        z = self._rng_drift.standard_normal(4)
-        self.log_gain += p.gain_walk_per_sqrt_h * np.sqrt(dt_s / 3600.0) * z[:2]
-        self.drift_floor += (p.offset_bias_per_10min * dt_s / 600.0
-                             + p.offset_walk_per_sqrt_10min * np.sqrt(dt_s / 600.0) * z[2:])
-        np.clip(self.drift_floor, 0.0, 1.0, out=self.drift_floor)
+        return (p.gain_walk_per_sqrt_h * float(np.sqrt(dt_s / 3600.0)),
+                p.offset_bias_per_10min * dt_s / 600.0,
+                p.offset_walk_per_sqrt_10min * float(np.sqrt(dt_s / 600.0)))
+
+    #: drift steps' normal deviates are drawn this many steps at a time (the same stream)
+    DRIFT_DRAW = 64
+
+    def _drift_rows(self, n: int) -> int:
+        """Index in ``_zdrift`` of the drift steps a block of ``n`` samples will take (four
+        standard normal deviates each, from the drift's own generator, in order)."""
+        need = (self._n_done % self.DRIFT_STEP + n) // self.DRIFT_STEP
+        if self._zi + need > self._zdrift.shape[0]:
+            more = self._rng_drift.standard_normal((max(need, self.DRIFT_DRAW), 4))
+            self._zdrift = np.vstack((self._zdrift[self._zi:], more))
+            self._zi = 0
+        return self._zi
 
     #: unit noise is generated (and shaped) this many samples at a time; it does not depend on
     #: the intent, so pre-generating it keeps the output identical for any chunking
@@ -168,24 +183,17 @@ class EmgSynth:
         if n <= 0:
             return out
         on, off = self._decay(n)
-        a_f, a_x = self._act.tolist()
-        dec_f = on if u_f >= a_f else off          # onset faster than offset
-        dec_x = on if u_x >= a_x else off
+        act = self._act
+        dec_f = on if u_f >= act[0] else off          # onset faster than offset
+        dec_x = on if u_x >= act[1] else off
         bi = self._noise_rows(n)
-        # drift: piecewise constant on the absolute DRIFT_STEP grid (advanced between calls)
-        i = 0
-        while i < n:
-            g_f, g_x = self.log_gain.tolist()
-            j = _samples(out, i, n, u_f, u_x, a_f, a_x, dec_f, dec_x, self._buf, bi,
-                         self._mvc, self._mix, math.exp(g_f), math.exp(g_x),
-                         self.drift_floor * self._mvc, self._n_done, self.DRIFT_STEP)
-            self._n_done += j - i
-            if self._n_done % self.DRIFT_STEP == 0:
-                self._advance_drift()
-            i = j
+        zi = self._drift_rows(n)
+        c_g, c_b, c_w = self._cdrift
+        self._n_done, self._zi = _block(out, n, u_f, u_x, act, dec_f, dec_x, self._buf, bi,
+                                        self._mvc, self._mix, self.log_gain, self.drift_floor,
+                                        self._zdrift, zi, self._n_done, self.DRIFT_STEP, c_g,
+                                        c_b, c_w)
         self._bi = bi + n
-        self._act = np.array([u_f + (a_f - u_f) * float(dec_f[n - 1]),
-                              u_x + (a_x - u_x) * float(dec_x[n - 1])])
         self.t_s += n * self.dt
         return out
 
@@ -199,24 +207,39 @@ class EmgSynth:
 
 
 @njit(cache=True, nogil=True)
-def _samples(out, i, n, u_f, u_x, a_f, a_x, dec_f, dec_x, buf, bi, mvc, mix, gain_f, gain_x,
-             floor, n_done, step):
-    """Samples ``i`` … of a block into ``out``, up to the block's end or the end of the current
-    drift step (``n_done`` samples done, a step every ``step``); returns the next index.
+def _block(out, n, u_f, u_x, act, dec_f, dec_x, buf, bi, mvc, mix, log_gain, floor, z, zi,
+           n_done, step, c_g, c_b, c_w):
+    """One block of ``n`` samples into ``out``; ``act``, ``log_gain``, ``floor`` updated in place;
+    returns ``(n_done, zi)``.
 
     Per sample and channel: activation ``u + (a0 − u)·exp(−k·dt/τ)`` (``dec``), source
     ``noise·sqrt(activation)·MVC``, crosstalk ``mix · sources``, then
-    ``electrode·gain + noise'·floor + baseline``."""
+    ``electrode·exp(log gain) + noise'·floor·MVC + baseline``. Every ``step`` samples (counted
+    from the synthesiser's start) the drift takes a step with the deviates ``z[zi]``: log gains
+    ``+= c_g·z``, floors ``+= c_b + c_w·z``, clipped to 0…1."""
+    a_f, a_x = act[0], act[1]
+    i = 0
     while i < n:
-        r = bi + i
-        s_f = buf[r, 0] * math.sqrt(u_f + (a_f - u_f) * dec_f[i]) * mvc[0]
-        s_x = buf[r, 1] * math.sqrt(u_x + (a_x - u_x) * dec_x[i]) * mvc[1]
-        e_f = s_f * mix[0, 0] + s_x * mix[0, 1]
-        e_x = s_f * mix[1, 0] + s_x * mix[1, 1]
-        out[i, 0] = e_f * gain_f + buf[r, 2] * floor[0] + buf[r, 4]
-        out[i, 1] = e_x * gain_x + buf[r, 3] * floor[1] + buf[r, 5]
-        i += 1
-        n_done += 1
-        if n_done % step == 0:
-            return i
-    return i
+        g_f, g_x = math.exp(log_gain[0]), math.exp(log_gain[1])
+        fl_f, fl_x = floor[0] * mvc[0], floor[1] * mvc[1]
+        while i < n:
+            r = bi + i
+            s_f = buf[r, 0] * math.sqrt(u_f + (a_f - u_f) * dec_f[i]) * mvc[0]
+            s_x = buf[r, 1] * math.sqrt(u_x + (a_x - u_x) * dec_x[i]) * mvc[1]
+            e_f = s_f * mix[0, 0] + s_x * mix[0, 1]
+            e_x = s_f * mix[1, 0] + s_x * mix[1, 1]
+            out[i, 0] = e_f * g_f + buf[r, 2] * fl_f + buf[r, 4]
+            out[i, 1] = e_x * g_x + buf[r, 3] * fl_x + buf[r, 5]
+            i += 1
+            n_done += 1
+            if n_done % step == 0:
+                log_gain[0] += c_g * z[zi, 0]
+                log_gain[1] += c_g * z[zi, 1]
+                for c in range(2):
+                    f = floor[c] + (c_b + c_w * z[zi, 2 + c])
+                    floor[c] = 0.0 if f < 0.0 else 1.0 if f > 1.0 else f
+                zi += 1
+                break
+    act[0] = u_f + (a_f - u_f) * dec_f[n - 1]
+    act[1] = u_x + (a_x - u_x) * dec_x[n - 1]
+    return n_done, zi
