@@ -328,6 +328,8 @@ class Bench:
         The hand follows through a soft weld. Move it smoothly (a person's arm does): a jump of
         centimetres in one tick flings whatever the hand touches.
         """
+        if type(pos) is np.ndarray:        # Python floats: the same values, cheaper arithmetic
+            pos = pos.tolist()
         p0, p1, p2 = pos
         if not (-10.0 < p0 < 10.0 and -10.0 < p1 < 10.0 and -10.0 < p2 < 10.0):
             raise ValueError(f"wrist target position {pos!r}: expected 3 finite numbers (m) "
@@ -340,7 +342,7 @@ class Bench:
             mp[1] = p1
             mp[2] = p2
         if quat is not None:
-            w, x, y, z = quat
+            w, x, y, z = quat.tolist() if type(quat) is np.ndarray else quat
             n = math.sqrt(w * w + x * x + y * y + z * z)
             if not (n > 1e-9 and math.isfinite(n)):
                 raise ValueError(f"wrist target quaternion {quat!r}: expected a finite non-zero "
