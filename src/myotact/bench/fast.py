@@ -30,9 +30,12 @@ import math
 import os
 
 import mujoco
+from llvmlite import ir
 from numba import njit, types
+from numba.extending import intrinsic
 
-__all__ = ["volts", "motor", "wrist_free", "wrist_limited", "K_SIZE", "J_SIZE", "MJ_STEP"]
+__all__ = ["volts", "motor", "wrist_free", "wrist_limited", "K_SIZE", "J_SIZE", "MJ_STEP",
+           "MJ_STEP_ADDRESS", "call_step"]
 
 # float64 constants and state (K)
 (SUP, RREF, ROPEN, R1N, ALPHA, F_OPEN, PN, CN, FMIN, VLO, VSPAN, ALO, AHI, ASTEP,
@@ -253,5 +256,26 @@ def _load_mj_step():
     return None
 
 
-#: ``mj_step`` callable from numba kernels (the very function ``mujoco.mj_step`` wraps), or None
+#: ``mj_step`` as a ctypes function (the very function ``mujoco.mj_step`` wraps), or None
 MJ_STEP = _load_mj_step()
+#: its address, for :func:`call_step` (an integer argument is cheaper to pass to a kernel than a
+#: ctypes function, which numba converts on every call), or None
+MJ_STEP_ADDRESS = (ctypes.cast(MJ_STEP, ctypes.c_void_p).value if MJ_STEP is not None
+                   else None)
+
+
+@intrinsic
+def call_step(typingctx, fn, model, data):
+    """In a kernel: ``mj_step(model, data)`` through the addresses ``fn`` (:data:`MJ_STEP_ADDRESS`),
+    ``model._address`` and ``data._address`` (a machine-level call of ``void fn(void*, void*)``;
+    nothing of it is a Python object, so the kernel's machine code can be cached)."""
+    sig = types.void(types.uintp, types.uintp, types.uintp)
+
+    def codegen(context, builder, signature, args):
+        vp = ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(ir.VoidType(), [vp, vp])
+        f = builder.inttoptr(args[0], fnty.as_pointer())
+        builder.call(f, [builder.inttoptr(args[1], vp), builder.inttoptr(args[2], vp)])
+        return context.get_dummy_value()
+
+    return sig, codegen

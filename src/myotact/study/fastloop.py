@@ -42,8 +42,8 @@ REC_FIELDS = ("emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close",
 #: the motor command's offset in the bench's kernel state (``Bench._K``)
 MOTOR_K = _bf.MOTOR
 
-#: MuJoCo's ``mj_step`` for :func:`run_ticks` (None without the shared library)
-MJ_STEP = _bf.MJ_STEP
+#: the address of MuJoCo's ``mj_step`` for :func:`run_ticks` (None without the shared library)
+MJ_STEP = _bf.MJ_STEP_ADDRESS
 #: True when MuJoCo's shared library was found (otherwise the trial loop runs in Python)
 AVAILABLE = MJ_STEP is not None
 
@@ -221,8 +221,9 @@ def run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn,
     motor, ``mj_step``, record, score. Returns ``(k, kn, t, status)`` after the last tick run:
     status 1 at a success (the loop stops in its tick; once placed, later calls run on), −1 for a
     zero object quaternion, else 0.
-    The caller keeps ``kn + n`` within the noise block. ``step`` is :data:`MJ_STEP` (an argument,
-    not a global, so that numba can cache this function's machine code)."""
+    The caller keeps ``kn + n`` within the noise block. ``step`` is :data:`MJ_STEP`, the address of
+    ``mj_step`` (an argument, not a global, so that numba can cache this function's machine
+    code)."""
     nsd = sd.shape[0]
     placed = S[_SUCC] != 0.0
     for i in range(n):
@@ -231,7 +232,7 @@ def run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn,
         ef, ex = emg[i, 0], emg[i, 1]
         cmd = _cf._tick(t, ef, ex, p, c, F, I)
         _bf.motor(cmd[5], ctrl, act, qpos, K, J)
-        step(m_ptr, d_ptr)
+        _bf.call_step(step, m_ptr, d_ptr)
         t += dt
         for j in range(nsd):
             rows[k, j] = sd[j]
