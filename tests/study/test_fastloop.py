@@ -118,3 +118,15 @@ def test_the_compiled_scorer_is_the_trial_scorer(seed):
 def test_a_zero_quaternion_is_reported():
     G, S, RN, RO = fastloop.scorer_arrays(TrialScorer(ScoringGeometry()), 0.001)
     assert fastloop._score(0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0, False, G, S, RN, RO) == -1
+
+
+def test_without_the_shared_library_the_python_loop_runs_the_same_trial(monkeypatch):
+    """fastloop.AVAILABLE false (no libmujoco found): run_trial takes its Python ticks, with
+    the compiled controller and bench, and the trial is the same."""
+    (a,), _ = _trials(0, 3, True, [0], 4.0)
+    monkeypatch.setattr(fastloop, "AVAILABLE", False)
+    calls = []
+    monkeypatch.setattr(fastloop, "run_ticks", lambda *a: calls.append(1))
+    (b,), _ = _trials(0, 3, True, [0], 4.0)
+    assert not calls
+    _assert_identical(a, b)
