@@ -378,6 +378,9 @@ class ParticipantsConfig:
                                  lo=0.01, hi=5.0)
     approach_speed_m_s: float = key(0.05, "m/s", "speed of the final approach by touch",
                                     lo=0.001, hi=1.0)
+    explore_speed_m_s: float = key(0.10, "m/s", "mean speed of the short moves near the object: "
+                                   "finger taps, back-offs, reaches between search positions "
+                                   "(assumption: twice approach_speed_m_s)", lo=0.001, hi=2.0)
     transport_speed_m_s: float = key(0.12, "m/s", "speed of lifting and transport without vision",
                                      lo=0.001, hi=5.0)
     close_s_mean: float = key(0.6, "1", "normalised closing command S_f the participant aims for",
@@ -424,24 +427,14 @@ class ParticipantsConfig:
     miss_likelihood: float = key(0.6, "1", "chance that a search of the right place finds "
                                  "nothing (the belief over where the object is; assumption)",
                                  lo=0.0, hi=0.99)
-    explore_taps_lo: int = key(3, "1", "taps to locate the object after a perceived touch, "
-                               "before closing (per participant, uniform integer lo..hi; "
+    explore_taps_lo: int = key(3, "1", "lateral finger taps to locate the object after each "
+                               "approach, before closing (per participant, uniform integer lo..hi; "
                                "van Polanen et al. 2014: serial touching; assumption)",
                                lo=0, hi=50)
     explore_taps_hi: int = key(10, "1", "upper end of the taps' draw", lo=0, hi=50)
-    explore_sweeps_lo: int = key(1, "1", "lateral sweeps of the open hand at the end of an "
-                                 "approach that touched nothing (per participant, uniform "
-                                 "integer lo..hi; lateral motion: Lederman & Klatzky 1987; "
-                                 "assumption)", lo=0, hi=20)
-    explore_sweeps_hi: int = key(3, "1", "upper end of the sweeps' draw", lo=0, hi=20)
-    sweep_m: float = key(0.02, "m", "a sweep moves the hand this far toward the thumb's side, "
-                         "and back (assumption)", lo=0.0, hi=0.1)
-    tap_back_m: float = key(0.012, "m", "how far the hand backs off between taps (assumption)",
-                            lo=0.0, hi=0.1)
-    tap_spread_m: float = key(0.006, "m", "sideways spread of successive taps (a sweep across "
-                              "the object; assumption)", lo=0.0, hi=0.1)
-    tap_push_m: float = key(0.004, "m", "a tap goes this far past the last felt touch "
-                            "(assumption)", lo=0.0, hi=0.05)
+    tap_push_m: float = key(0.004, "m", "a tap (the open hand moved sideways toward the "
+                            "thumb's side) goes this far past the fingers' closing travel onto "
+                            "the object, travel_hold_m (assumption)", lo=0.0, hi=0.05)
     aim_prior_sd_m: float = key(0.015, "m", "initial uncertainty of the learned aim "
                                 "(= reach_bias_sd_m: what practice leaves unknown)", lo=0.0,
                                 lo_open=True, hi=0.2)
@@ -523,8 +516,10 @@ class ParticipantsConfig:
     retract_m: float = key(0.08, "m", "the hand is lifted this far clear of the bins after a "
                            "release, before a re-zero and after the clatter (assumption)",
                            lo=0.0, hi=0.5)
-    dorsal_shift_m: float = key(0.03, "m", "after a dorsal touch the next attempt is shifted "
-                                "this far toward the fingers' side (assumption)", lo=0.0, hi=0.2)
+    dorsal_shift_m: float = key(0.03, "m", "after a touch outside the hand (the back of the "
+                                "fingers; beyond the thumb: a finger tap that met nothing) the "
+                                "next attempt is shifted this far to that side (assumption)",
+                                lo=0.0, hi=0.2)
     touch_wait_s: float = key(3.0, "s", "a tap or a lowering that meets nothing ends after "
                               "this long (assumption)", lo=0.1, hi=60.0)
     side_wait_s: float = key(0.45, "s", "besides a reaction time, how long a closing waits for "

@@ -54,7 +54,8 @@ class TaskKnowledge:
     wrist moves into the grasp; ``finger_dir``: horizontal unit vector from the thumb toward the
     fingers (the side a dorsal contact comes from); ``grasp_pos``: wrist position with the object
     well between thumb and fingers; ``place_pos``: wrist position with the held object in the end
-    bin; ``open_aperture_m`` / ``object_diameter_m``: how far the hand closes before it stops on
+    bin; ``bin_half_width_m``: the end bin's inner half-width (seen in practice);
+    ``open_aperture_m`` / ``object_diameter_m``: how far the hand closes before it stops on
     the object; ``closing_speed_m_s``: finger speed at full command; ``x_good``: where on the
     fingers (0 proximal .. 1 distal) the object touches in a good grasp (the bench's grasp point
     lies 6 cm along the 7.75 cm finger).
@@ -73,6 +74,7 @@ class TaskKnowledge:
     object_diameter_m: float = 0.02
     closing_speed_m_s: float = 0.3
     x_good: float = 0.75
+    bin_half_width_m: float = 0.016
 
     @classmethod
     def from_geometry(cls, geo) -> "TaskKnowledge":
@@ -85,7 +87,8 @@ class TaskKnowledge:
                    finger_dir=f("finger_dir"), finger_length_m=float(geo.finger_length_m),
                    open_aperture_m=float(geo.open_aperture_m),
                    object_diameter_m=float(geo.object_diameter_m),
-                   closing_speed_m_s=float(geo.closing_speed_m_s))
+                   closing_speed_m_s=float(geo.closing_speed_m_s),
+                   bin_half_width_m=0.5 * float(geo.end_bin_size[0]) - float(geo.bin_wall_m))
 
 
 @dataclass(slots=True)
@@ -127,7 +130,7 @@ class Phase(IntEnum):
     DONE = 12
     PROBE = 13
     ADJUST = 14
-    SWEEP = 15
+    SWEEP = 15          # not entered since the taps replaced the sweeps (kept: recorded numbers)
 
 
 @dataclass(frozen=True)
@@ -140,6 +143,7 @@ class PolicyParams:
     start_delay_s: float
     reach_speed_m_s: float
     approach_speed_m_s: float
+    explore_speed_m_s: float
     transport_speed_m_s: float
     back_off_m: float
     overshoot_m: float
@@ -177,10 +181,6 @@ class PolicyParams:
     miss_likelihood: float
     # exploration and search
     explore_taps: int
-    explore_sweeps: int
-    sweep_m: float
-    tap_back_m: float
-    tap_spread_m: float
     tap_push_m: float
     search_step_m: float
     search_max: int
@@ -240,7 +240,6 @@ class PolicyParams:
             sd_yaw_deg=c.reach_sd_yaw_deg, close_s=c.close_s_mean,
             criterion=0.5 * (c.criterion_lo + c.criterion_hi),
             explore_taps=int(round(0.5 * (c.explore_taps_lo + c.explore_taps_hi))),
-            explore_sweeps=int(round(0.5 * (c.explore_sweeps_lo + c.explore_sweeps_hi))),
             look_away_rate_hz=look_q / ((1.0 - look_q) * c.glance_mean_s))
         names = {f.name for f in fields(cls)}
         same = {n: getattr(c, n) for n in names if n not in central and hasattr(c, n)}
@@ -291,13 +290,15 @@ def _quat_yaw(q: np.ndarray, yaw_rad: float) -> np.ndarray:
     return np.array([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w])
 
 
-#: where a participant feels for the end bin after landing on its rim (m, world x/y)
-_RIM_PATTERN = ((0.007, 0.0), (-0.007, 0.0), (0.0, 0.007), (0.0, -0.007), (0.007, 0.007),
-                (-0.007, -0.007), (0.007, -0.007), (-0.007, 0.007), (0.012, 0.0), (-0.012, 0.0))
+#: the order of the directions (in steps of 45°, from the one toward the remembered end bin) in
+#: which a participant moves an object that stood on the end bin's rim
+_RIM_TURNS = (0, 1, -1, 2, -2, 3, -3, 4)
 #: a reach longer than this (m, horizontal) goes over the bins' walls (the bins are 17.5 cm
 #: apart, 5.1 and 7.6 cm tall), this high above the higher of its ends (m)
 _FAR_M = 0.08
 _CLEAR_M = 0.08
+#: numerical guard: a horizontal distance below this (m) has no direction
+_TINY_M = 1e-6
 #: phases in which the hand is meant to be open and still (a closing heard then is a twitch)
 _OPEN_PHASES = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.PROBE, Phase.SWEEP,
                           Phase.WAIT))
@@ -373,15 +374,15 @@ class Policy:
         self._rezero_leg = 0
         self._rest_from = 0.0
         self._taps = 0
-        self._tap_back = False
+        self._tap_out = False
+        self._tap_home = self._target.copy()
+        self._t_touch = 0.0
+        self._reach_end = -1.0
+        self._approach_touched = 0
         self._touches: list = []
         self._legs: list = []
         self._stall_after = 0.0
         self._stopped_short = False
-        self._sweeps = 0
-        self._sweep_out = False
-        self._sweep_t = 0.0
-        self._sweep_home = self._target.copy()
         self._leg_speed = params.reach_speed_m_s
         self._carry_t0 = 0.0
         self._offset_seen = -1.0
@@ -517,7 +518,7 @@ class Policy:
         self._touches = []
         g = self._approach_goal()
         pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, 0.01])
-        speed = self.p.reach_speed_m_s if self.n_search == 0 else self.p.approach_speed_m_s * 2
+        speed = self.p.reach_speed_m_s if self.n_search == 0 else self.p.explore_speed_m_s
         self._legs = []
         if (np.linalg.norm(pre[:2] - self._target[:2]) > _FAR_M
                 and self._target[2] < pre[2] + 0.5 * _CLEAR_M):
@@ -543,7 +544,7 @@ class Policy:
         elif self.n_search > self.p.search_max:
             self._new_belief()
         back = self._target - self.p.back_off_m * self._a + np.array([0.0, 0.0, 0.01])
-        self._move(t, back, self.p.approach_speed_m_s * 2.0)
+        self._move(t, back, self.p.explore_speed_m_s)
         self._enter(Phase.BACKOFF, t)
 
     def _open_then_fail(self, t: float, count: bool = True) -> None:
@@ -715,86 +716,71 @@ class Policy:
             self.events.append((t, "dorsal touch", "back off"))
             self._shift_next(p.dorsal_shift_m * self._finger_sign(), 0.0)
             self._failed(t)
-        elif self._touched(n, self.t_phase):
-            self._touches.append(self.felt_position(pr))
-            if self._taps < p.explore_taps:
-                self._tap(t, pr)
+        elif self._touched(n, self.t_phase) or n.done:
+            # a touch stops the approach (or it ended): feel for the object with the fingers
+            if not n.done:
+                self._touches.append(self.felt_position(pr))
+                self._stop_here(pr)
+            if p.explore_taps > 0:
+                self._tap(t)
             else:
-                self._stop_here(pr, back=0.0 if n.felt else 0.005)
                 self._begin_close(t)
-        elif n.done and p.explore_sweeps > 0:
-            self._sweeps = 0
-            self._sweep_home = self._target.copy()
-            self._sweep(t)
-        elif n.done:
-            self._begin_close(t)
 
-    def _sweep(self, t: float) -> None:
-        """Lateral motion at the end of an approach that touched nothing: the open hand moves
-        toward the thumb's side by ``sweep_m``, so that the fingers' palmar face meets an object
-        between them, and back."""
-        p = self.p
-        self._sweeps += 1
-        self._sweep_out = True
-        self._sweep_t = t
-        self._move(t, self._sweep_home - self._finger_sign() * p.sweep_m * self._n,
-                   p.approach_speed_m_s * 2.0)
-        self._enter(Phase.SWEEP, t)
+    def _finger_reach_m(self) -> float:
+        """How far the open hand moves sideways, toward the thumb's side, for its fingers'
+        palmar face to meet an object that sits where a good grasp has it (against the thumb
+        pad): the distance the fingers close onto the object (``travel_hold_m``, known from
+        practice) plus ``tap_push_m``."""
+        return self.p.travel_hold_m + self.p.tap_push_m
 
-    def _on_sweep(self, n: Notice, pr: Proprioception) -> None:
-        t, p = n.t, self.p
-        if self._sweep_out and self._touched(n, self._sweep_t):
-            # touched the object with the fingers: it is in the hand's reach; back to the
-            # middle and close there
-            self._touches.append(self.felt_position(pr))
-            self.events.append((t, "swept", "touch"))
-            self._sweep_out = False
-            self._sweeps = p.explore_sweeps
-            self._move(t, self._sweep_home, p.approach_speed_m_s * 2.0)
-        elif n.done and self._sweep_out:
-            self._sweep_out = False
-            self._move(t, self._sweep_home, p.approach_speed_m_s * 2.0)
-        elif n.done and self._sweeps < p.explore_sweeps:
-            self._sweep(t)
-        elif n.done:
-            self._begin_close(t)
-
-    def _tap(self, t: float, pr: Proprioception) -> None:
-        """Haptic exploration: back off a little (sideways by the sweep) and touch again."""
-        p = self.p
+    def _tap(self, t: float) -> None:
+        """Haptic exploration (serial touching, van Polanen et al. 2014; lateral motion,
+        Lederman & Klatzky 1987): from where the approach stopped (the tap's home) the open
+        hand moves sideways toward the thumb's side until a touch is felt, or by the finger
+        reach — the fingers' palmar face meets an object between fingers and thumb — and back;
+        ``explore_taps`` times, then it closes at home."""
         self._taps += 1
-        self._stop_here(pr)
-        side = p.tap_spread_m * (1 if self._taps % 2 else -1) * ((self._taps + 1) // 2 % 3)
-        self._move(t, self._target - p.tap_back_m * self._a + side * self._n,
-                   p.approach_speed_m_s * 2.0)
-        self._tap_back = False
+        if self._taps == 1:
+            self._tap_home = self._target.copy()
+            self._approach_touched = len(self._touches)
+            self.events.append((t, "tap home", tuple(np.round(self._tap_home - self._proprio_err, 4))))
+        self._tap_out = True
+        self._t_touch = t
+        self._reach_end = -1.0
+        self._move(t, self._tap_home - self._finger_sign() * self._finger_reach_m() * self._n,
+                   self.p.explore_speed_m_s)
         self._enter(Phase.PROBE, t)
 
     def _on_probe(self, n: Notice, pr: Proprioception) -> None:
         t, p = n.t, self.p
-        if n.done and not self._tap_back:
-            if not n.felt:
-                # off the object (the vibration, if any, stopped): touch again where the
-                # touches so far say it is
-                self._tap_back = True
-                self._t_touch = t
-                goal = np.mean(self._touches, axis=0)
-                goal = self._target + np.dot(goal - self._target, self._a) * self._a
-                self._move(t, goal + p.tap_push_m * self._a, p.approach_speed_m_s)
-        elif self._tap_back and self._touched(n, self._t_touch):
-            self._touches.append(self.felt_position(pr))
-            if self._taps < p.explore_taps:
-                self._tap(t, pr)
-            else:
+        felt_now = n.felt and n.tp.onset_t > self._t_touch      # a new vibration
+        touched = felt_now or self.cues.push_t > self._t_touch
+        if self._tap_out and n.done and self._reach_end < 0:
+            self._reach_end = t         # at the end of the reach: feel for a reaction time
+        waited = self._reach_end >= 0 and t - self._reach_end >= self._reaction
+        if self._tap_out and (touched or waited):
+            # the fingers felt the object (or nothing, all the reach): back to the tap's home
+            if touched:
+                self._touches.append(self.felt_position(pr))
                 self._stop_here(pr)
-                self._begin_close(t)
-        elif self._tap_back and n.done:
-            # not felt this time: the object is there all the same, as far as one knows
+            self._tap_out = False
+            self._move(t, self._tap_home, p.explore_speed_m_s)
+            if not self._touches[self._approach_touched:]:
+                # the first tap's whole finger reach met nothing: nothing lies between fingers
+                # and thumb here. If a touch stopped the approach, what it touched is beyond
+                # the thumb and the next attempt goes that way; else the next search position
+                self.events.append((t, "tap", "nothing between"))
+                if self._approach_touched:
+                    self._shift_next(-p.dorsal_shift_m * self._finger_sign(), 0.0, relative=True)
+                self._failed(t)
+        elif not self._tap_out and n.done:
             if self._taps < p.explore_taps:
-                self._tap(t, pr)
+                self._tap(t)
             else:
                 self._begin_close(t)
         elif t - self.t_phase > p.touch_wait_s:
+            self._seg = None
+            self._target = self._tap_home.copy()
             self._begin_close(t)
 
     def _closure_verdict(self, n: Notice) -> str:
@@ -965,7 +951,7 @@ class Policy:
             if math.isfinite(x) and abs(x - k.x_good) > 0.1:
                 self._shift_next(0.0, 0.5 * (x - k.x_good) * k.finger_length_m, relative=True)
             self.n_search += 1
-        self._move(t, self._target + np.array([0.0, 0.0, 0.02]), p.approach_speed_m_s * 2.0)
+        self._move(t, self._target + np.array([0.0, 0.0, 0.02]), p.explore_speed_m_s)
         self._enter(Phase.BACKOFF, t)
 
     def _on_carry(self, n: Notice, pr: Proprioception) -> None:
@@ -1006,21 +992,29 @@ class Policy:
             self._enter(Phase.LOWER, t)
 
     def _on_lower(self, n: Notice, pr: Proprioception) -> None:
-        t, p = n.t, self.p
+        t, p, k = n.t, self.p, self.k
         if self._lost(n, pr):
             self.events.append((t, "drop felt", self.phase.name))
             self._held = False
             self._after_drop(t)
         elif self.cues.push_t > self.t_phase or n.done or t - self.t_phase > p.touch_wait_s:
             high = self.felt_position(pr)[2] - self.place_belief[2]
-            if high > p.rim_high_m and self._rim_tries < len(_RIM_PATTERN):
-                # stopped well above the bin's floor: on the rim; lift a little, feel around
-                dx, dy = _RIM_PATTERN[self._rim_tries]
+            self.events.append((t, "dbg wrist", tuple(np.asarray(pr.wrist_pos, float))))
+            if high > p.rim_high_m and self._rim_tries < len(_RIM_TURNS):
+                # stopped well above the bin's floor: the object stands on the rim, so the
+                # bin's centre is about a half-width away from here, in a direction not known:
+                # lift a little and try the directions in turn, toward the remembered bin first
+                here = self.felt_position(pr)
+                d = self.place_belief[:2] - here[:2]
+                a0 = math.atan2(d[1], d[0]) if np.hypot(*d) > _TINY_M else \
+                    math.atan2(self._a[1], self._a[0])
+                a = a0 + _RIM_TURNS[self._rim_tries] * math.pi / 4.0
                 self.events.append((t, "on the rim", f"{high * 100:.1f} cm high"))
                 self._rim_tries += 1
-                self._place_goal = self.place_belief + np.array([dx, dy, 0.0])
-                self._move(t, self.felt_position(pr) + np.array([0.0, 0.0, p.rim_high_m]),
-                           p.approach_speed_m_s)
+                self._place_goal = np.array([here[0] + k.bin_half_width_m * math.cos(a),
+                                             here[1] + k.bin_half_width_m * math.sin(a),
+                                             self.place_belief[2]])
+                self._move(t, here + np.array([0.0, 0.0, p.rim_high_m]), p.approach_speed_m_s)
                 self._enter(Phase.TRANSPORT, t)
                 self._rim_lift = True
                 self._load_ref = None
@@ -1090,5 +1084,4 @@ class Policy:
         Phase.BACKOFF: _on_backoff, Phase.LIFT: _on_carry, Phase.TRANSPORT: _on_carry,
         Phase.LOWER: _on_lower, Phase.OPEN: _on_open, Phase.RETRACT: _on_retract,
         Phase.WAIT: _on_wait, Phase.REZERO: _on_rezero, Phase.DONE: _on_done,
-        Phase.SWEEP: _on_sweep,
     }

@@ -91,6 +91,7 @@ class Population:
             start_delay_s=u(c.start_delay_lo_s, c.start_delay_hi_s),
             reach_speed_m_s=c.reach_speed_m_s * skill,
             approach_speed_m_s=c.approach_speed_m_s * skill,
+            explore_speed_m_s=c.explore_speed_m_s * skill,
             transport_speed_m_s=c.transport_speed_m_s * skill,
             bias_along_m=float(rng.normal(c.reach_bias_mean_m, c.reach_bias_sd_m)),
             bias_lateral_m=float(rng.normal(0.0, c.reach_bias_sd_m * 0.5)),
@@ -99,8 +100,6 @@ class Population:
             search_step_m=c.search_step_m * math.sqrt(skill),
             explore_taps=int(rng.integers(min(c.explore_taps_lo, c.explore_taps_hi),
                                           max(c.explore_taps_lo, c.explore_taps_hi) + 1)),
-            explore_sweeps=int(rng.integers(min(c.explore_sweeps_lo, c.explore_sweeps_hi),
-                                            max(c.explore_sweeps_lo, c.explore_sweeps_hi) + 1)),
             criterion=u(c.criterion_lo, c.criterion_hi),
             look_away_rate_hz=look_q / ((1.0 - look_q) * c.glance_mean_s))
         seed = int(rng.integers(0, 2**63 - 1))
