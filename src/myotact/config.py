@@ -520,7 +520,7 @@ class ParticipantsConfig:
                                 "fingers; beyond the thumb: a finger tap that met nothing) the "
                                 "next attempt is shifted this far to that side (assumption)",
                                 lo=0.0, hi=0.2)
-    touch_wait_s: float = key(3.0, "s", "a tap or a lowering that meets nothing ends after "
+    touch_wait_s: float = key(3.0, "s", "a finger tap that meets nothing ends after "
                               "this long (assumption)", lo=0.1, hi=60.0)
     side_wait_s: float = key(0.45, "s", "besides a reaction time, how long a closing waits for "
                              "a vibration's side to be told (the perception's 0.35 s window + "
@@ -538,6 +538,75 @@ class ParticipantsConfig:
     stuck_raise_m: float = key(0.015, "m", "after a lift caught on a bin, grasps are made this "
                                "much higher (bench: the object stands 4.4 cm above the rim)",
                                lo=0.0, hi=0.2)
+    # constants of the movements, the senses and the decisions
+    vision_error_frac: float = key(0.2, "1", "practice with vision: reach and placement errors are "
+                                   "this fraction of those without vision (visually guided "
+                                   "movement; assumption)", lo=0.0, hi=1.0)
+    release_sd_z_frac: float = key(0.5, "1", "vertical error of the remembered release place, "
+                                   "as a fraction of release_sd_m (assumption)", lo=0.0, hi=1.0)
+    place_sd_z_frac: float = key(0.3, "1", "vertical error of the remembered end-bin position, "
+                                 "as a fraction of place_sd_m (the set-down ends on the touch; "
+                                 "assumption)", lo=0.0, hi=1.0)
+    search_rings: int = key(7, "1", "rings of the search pattern (one deeper, two sideways "
+                            "positions per ring of search_step_m; assumption)", lo=1, hi=100)
+    search_side_depth_frac: float = key(0.5, "1", "a sideways search position of ring r is also "
+                                        "this fraction of r·search_step_m deeper (assumption)",
+                                        lo=0.0, hi=2.0)
+    min_move_s: float = key(0.15, "s", "shortest duration of a movement segment (assumption: "
+                            "the fastest voluntary arm movements)", lo=0.0, hi=5.0)
+    pregrasp_raise_m: float = key(0.01, "m", "the pre-grasp point and a back-off are this much "
+                                  "higher than the grasp (clear of the rim; assumption)",
+                                  lo=0.0, hi=0.1)
+    motor_quiet_m_s: float = key(0.01, "m/s", "closing, the motor sounds quiet when the fingers "
+                                 "are slower than this (assumption)", lo=0.0, hi=1.0)
+    still_m_s: float = key(0.005, "m/s", "fingers slower than this are heard still (the effort "
+                           "monitor's silent command; assumption)", lo=0.0, hi=1.0)
+    moved_m: float = key(0.005, "m", "heard finger travel below this is 'the fingers did not "
+                         "move' (about 1/10 of a closure on the object; assumption)",
+                         lo=0.0, hi=0.1)
+    intent_settle_s: float = key(0.5, "s", "this long after the last command, fingers moving "
+                                 "are drift, not the command's tail (assumption)", lo=0.0,
+                                 hi=10.0)
+    close_settle_s: float = key(0.3, "s", "this long after a closing command, the open hand is "
+                                "watched for twitches (assumption)", lo=0.0, hi=10.0)
+    cue_expect_trust: float = key(0.5, "1", "trust in the tactor above which a vibration is "
+                                  "expected at a closure, and waited for (assumption)",
+                                  lo=0.0, hi=1.0)
+    location_hedge: float = key(0.5, "1", "share of a felt location's offset acted on, going "
+                                "shallower, re-grasping a lost object or setting down (the "
+                                "estimate is noisy; assumption)", lo=0.0, hi=1.0)
+    adjust_min_m: float = key(0.01, "m", "smallest move along the approach after a felt "
+                              "location asks for a deeper or shallower grasp (assumption)",
+                              lo=0.0, hi=0.1)
+    adjust_open_frac: float = key(0.5, "1", "such an adjustment opens the hand for this fraction "
+                                  "of open_time_s (assumption)", lo=0.0, hi=1.0)
+    adjust_delay_s: float = key(0.2, "s", "such an adjustment moves after the fingers have begun "
+                                "to open, this long (assumption)", lo=0.0, hi=2.0)
+    location_sd_min_m: float = key(0.002, "m", "floor of the SD of a felt location's lesson "
+                                   "(assumption)", lo=0.0, lo_open=True, hi=0.1)
+    carry_settle_s: float = key(0.3, "s", "into a carry this long, a silent tactor and a "
+                                "lighter hand are evidence of a drop (assumption)", lo=0.0,
+                                hi=10.0)
+    load_slow_s: float = key(0.5, "s", "time constant of the load one is used to (the drop "
+                             "percept's reference; assumption)", lo=0.01, hi=10.0)
+    load_fast_s: float = key(0.05, "s", "time constant of the load felt now (assumption)",
+                             lo=0.01, hi=10.0)
+    lost_x_min: float = key(0.1, "1", "a lost grasp's felt location this far (0..1 along the "
+                            "finger) from the good one shifts the re-grasp (assumption)",
+                            lo=0.0, hi=1.0)
+    drop_raise_m: float = key(0.02, "m", "after a drop the hand rises this far before searching "
+                              "(assumption)", lo=0.0, hi=0.2)
+    place_margin_m: float = key(0.01, "m", "the carry goes this far above lift_m over the end "
+                                "bin, and the lowering aims this far below the believed "
+                                "set-down (it ends on the touch; assumption)", lo=0.0, hi=0.1)
+    release_raise_m: float = key(0.003, "m", "at a set-down the hand is held this far above "
+                                 "where it stopped, so it opens without pressing (assumption)",
+                                 lo=0.0, hi=0.05)
+    rezero_settle_s: float = key(0.5, "s", "a re-zero is asked for once the rest has lasted "
+                                 "rezero_travel_s less this (assumption)", lo=0.0, hi=10.0)
+    rezero_open_delay_s: float = key(0.2, "s", "after a re-zero the hand is opened from this "
+                                     "long after it (the controller's re-zero tick; "
+                                     "assumption)", lo=0.0, hi=5.0)
     # gaze
     look_away_a: float = key(1.5, "1", "per-participant look-away proportion ~ Beta(a, b)",
                              lo=0.01, hi=100.0)

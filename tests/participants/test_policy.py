@@ -81,11 +81,11 @@ def test_policy_params_come_from_the_config():
     assert pp.place_sd_m == c.participants.place_sd_m == 0.007
     with pytest.raises(TypeError):
         PolicyParams()                           # no hidden defaults
-    c2 = c.replace(participants={"tap_back_m": 0.02, "reopen_s": 0.5, "miss_likelihood": 0.3})
+    c2 = c.replace(participants={"tap_push_m": 0.02, "reopen_s": 0.5, "miss_likelihood": 0.3})
     pp2 = PolicyParams.from_config(c2)
-    assert (pp2.tap_back_m, pp2.reopen_s, pp2.miss_likelihood) == (0.02, 0.5, 0.3)
+    assert (pp2.tap_push_m, pp2.reopen_s, pp2.miss_likelihood) == (0.02, 0.5, 0.3)
     drawn = Population(c2).draw("P01", np.random.default_rng(0)).policy
-    assert drawn.tap_back_m == 0.02 and c.participants.criterion_lo <= drawn.criterion \
+    assert drawn.tap_push_m == 0.02 and c.participants.criterion_lo <= drawn.criterion \
         <= c.participants.criterion_hi
 
 

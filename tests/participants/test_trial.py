@@ -108,9 +108,9 @@ def test_reflexes_change_outcomes_where_needed():
     still reaches 4.7 V, so nothing slides. The slip reflex's outcome is tested with jerks
     after a light grasp, below.)"""
     reflex_only = Condition("reflex-only", feedback=False, reflexes=True)
-    # without the exploration's taps and sweeps: with them the thumb pad bumps the object
+    # without the exploration's taps: with them the fingers and the thumb pad bump the object
     # before the grasp and the slip reflex answers some bumps with pulses (counted as slips)
-    NO_TAPS = dict(SKILLED, explore_taps=0, explore_sweeps=0)
+    NO_TAPS = dict(SKILLED, explore_taps=0)
     loaded = 0
     drop = []
     slips = {"reflex": 0, "none": 0}

@@ -219,6 +219,34 @@ class PolicyParams:
     drop_load_factor: float
     short_travel_frac: float
     rim_high_m: float
+    # constants of the movements, the senses and the decisions (each a config key)
+    vision_error_frac: float
+    release_sd_z_frac: float
+    place_sd_z_frac: float
+    search_rings: int
+    search_side_depth_frac: float
+    min_move_s: float
+    pregrasp_raise_m: float
+    motor_quiet_m_s: float
+    still_m_s: float
+    moved_m: float
+    intent_settle_s: float
+    close_settle_s: float
+    cue_expect_trust: float
+    location_hedge: float
+    adjust_min_m: float
+    adjust_open_frac: float
+    adjust_delay_s: float
+    location_sd_min_m: float
+    carry_settle_s: float
+    load_slow_s: float
+    load_fast_s: float
+    lost_x_min: float
+    drop_raise_m: float
+    place_margin_m: float
+    release_raise_m: float
+    rezero_settle_s: float
+    rezero_open_delay_s: float
 
     @classmethod
     def from_config(cls, config=None, **draws) -> "PolicyParams":
@@ -299,6 +327,13 @@ _FAR_M = 0.08
 _CLEAR_M = 0.08
 #: numerical guard: a horizontal distance below this (m) has no direction
 _TINY_M = 1e-6
+#: a min-jerk segment's peak speed is 1.875 × its mean speed (mathematics of the profile)
+_MIN_JERK_PEAK = 1.875
+#: numerical guard: movement speeds are at least this (m/s)
+_SLOW_M_S = 1e-3
+#: an opening that is to go on is extended by this many policy periods (so it carries to the
+#: next period; not a model constant)
+_KEEP_PERIODS = 2.0
 #: phases in which the hand is meant to be open and still (a closing heard then is a twitch)
 _OPEN_PHASES = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.PROBE, Phase.SWEEP,
                           Phase.WAIT))
@@ -331,7 +366,7 @@ class Policy:
         #: practice with vision: the hand and object are watched, so reach and placement
         #: errors are those of visually guided movement (× 0.2) and the gaze is on the hand
         self.vision = bool(vision)
-        self._err = 0.2 if self.vision else 1.0
+        self._err = params.vision_error_frac if self.vision else 1.0
         self._aim = np.zeros(3) if aim_correction is None else np.asarray(aim_correction, float)
         self.cue_trust = float(cue_trust)
         self.cue_experience = [0, 0]      # closures taken as held: [vibration felt, silent]
@@ -389,6 +424,7 @@ class Policy:
         self._silent_noted = False
         self._lost_x_hat = math.nan
         self._release_pos = np.asarray(know.place_pos, float)
+        self._release_p = params.hold_prior
         self._at_release = False
         self._rim_tries = 0
         self._rim_lift = False
@@ -430,7 +466,7 @@ class Policy:
         self._at_release = at is not None
         if at is not None:
             self.belief = np.asarray(at, float) + e * m.normal(0.0, p.release_sd_m, 3) * np.array(
-                [1.0, 1.0, 0.5])
+                [1.0, 1.0, p.release_sd_z_frac])
         self._yaw = e * math.radians(m.normal(0.0, p.sd_yaw_deg))
         self._grasp_quat = _quat_yaw(np.asarray(k.grasp_quat, float), self._yaw)
         self.search_offsets = self._search_pattern()
@@ -441,7 +477,7 @@ class Policy:
     def _remember_end_bin(self) -> None:
         """Draw the remembered end-bin position (memory error, smaller in height)."""
         self._place_err = self._err * self.rngs.memory.normal(0.0, self.p.place_sd_m, 3) \
-            * np.array([1, 1, 0.3])
+            * np.array([1.0, 1.0, self.p.place_sd_z_frac])
         self.place_belief = np.asarray(self.k.place_pos, float) + self._place_err
 
     @property
@@ -455,10 +491,10 @@ class Policy:
         is narrow against ±4 cm sideways)."""
         st = self.p.search_step_m
         pat = []
-        for ring in range(1, 8):
+        for ring in range(1, self.p.search_rings + 1):
             pat.append((0.0, ring * st))
             for sgn in (1, -1):
-                pat.append((sgn * ring * st, ring * st * 0.5))
+                pat.append((sgn * ring * st, ring * st * self.p.search_side_depth_frac))
         return pat
 
     def _go_to_site(self, name: str) -> None:
@@ -477,7 +513,7 @@ class Policy:
         d = float(np.linalg.norm(goal - start))
         if self.p.motor_endpoint_cv > 0 and d > 0:
             goal = goal + self.rngs.motor.normal(0.0, self.p.motor_endpoint_cv * d, 3)
-        dur = max(0.15, 1.875 * d / max(speed, 1e-3))   # min-jerk peak speed 1.875 × mean
+        dur = max(self.p.min_move_s, _MIN_JERK_PEAK * d / max(speed, _SLOW_M_S))
         self._seg = (start, goal, t, dur)
         if quat is not None:
             self._quat = np.asarray(quat, float)
@@ -517,7 +553,7 @@ class Policy:
         self._taps = 0
         self._touches = []
         g = self._approach_goal()
-        pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, 0.01])
+        pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, self.p.pregrasp_raise_m])
         speed = self.p.reach_speed_m_s if self.n_search == 0 else self.p.explore_speed_m_s
         self._legs = []
         if (np.linalg.norm(pre[:2] - self._target[:2]) > _FAR_M
@@ -543,7 +579,8 @@ class Policy:
             self._go_to_site(site)
         elif self.n_search > self.p.search_max:
             self._new_belief()
-        back = self._target - self.p.back_off_m * self._a + np.array([0.0, 0.0, 0.01])
+        back = self._target - self.p.back_off_m * self._a + np.array([0.0, 0.0,
+                                                                      self.p.pregrasp_raise_m])
         self._move(t, back, self.p.explore_speed_m_s)
         self._enter(Phase.BACKOFF, t)
 
@@ -616,9 +653,10 @@ class Policy:
         self._last_t = t
         # the motor's sound stops while flexing: a stall, or the over-grasp reflex easing it off
         # (only once the fingers have moved, and for ``quiet_s``: a brief pause is not a stall)
-        quiet = pr.stalled or (self.phase == Phase.CLOSE and abs(pr.finger_speed_m_s) < 0.01)
+        quiet = pr.stalled or (self.phase == Phase.CLOSE
+                              and abs(pr.finger_speed_m_s) < self.p.motor_quiet_m_s)
         self._quiet = self._quiet + dt if quiet else 0.0
-        stopped = ((self.phase != Phase.CLOSE or self._travel > 0.005)
+        stopped = ((self.phase != Phase.CLOSE or self._travel > self.p.moved_m)
                    and self._quiet >= self.p.quiet_s)
         self.cues.update(t, stopped, pr.wrist_force_n)
         done = self._seg_update(t)
@@ -634,11 +672,11 @@ class Policy:
         Returns (reopen now, keep opening)."""
         t, p, ph = n.t, self.p, self.phase
         speed = pr.finger_speed_m_s
-        idle = ph in _IDLE_PHASES and t - self._last_intent_t > 0.5
+        idle = ph in _IDLE_PHASES and t - self._last_intent_t > p.intent_settle_s
         self.drift.update(n.dt, idle, ph in _AT_REST_OPEN, speed)
         open_phase = ph in _OPEN_PHASES
         open_idle = (open_phase and not self._held and not self.twitch.reopening(t)
-                     and t - self._last_close_t > 0.3)
+                     and t - self._last_close_t > p.close_settle_s)
         tp = n.tp
         touched_t = max(self.cues.push_t, tp.onset_t if tp is not None else -1.0)
         reopen, answered, again = self.twitch.update(
@@ -648,13 +686,13 @@ class Policy:
             self.drift.unintended_m = 0.0
         opening = ((ph in (Phase.BACKOFF, Phase.ADJUST, Phase.DONE) and self._opening_until > t)
                    or reopen or ph == Phase.OPEN)
-        silent = not pr.stalled and abs(speed) < 0.005
+        silent = not pr.stalled and abs(speed) < p.still_m_s
         silent_closing = (ph == Phase.CLOSE and self._stall_t < 0 and silent and not n.felt
-                          and (self._travel < 0.005 or self._stopped_short))
+                          and (self._travel < p.moved_m or self._stopped_short))
         keep, (stuck_open, stuck_close) = self.effort.update(
             n.dt, opening, ph == Phase.CLOSE, silent_closing, self._travel, speed)
         if keep and ph in (Phase.BACKOFF, Phase.ADJUST, Phase.DONE):
-            self._opening_until = max(self._opening_until, t + 2.0 * p.period_s)
+            self._opening_until = max(self._opening_until, t + _KEEP_PERIODS * p.period_s)
         stuck = ((stuck_open and ph != Phase.OPEN) or stuck_close) and self.rezeros == 0
         answering = self.twitch.answering or self.twitch.reopening(t)
         moving = ((self.drift.moving(answering) or again)
@@ -743,7 +781,6 @@ class Policy:
         if self._taps == 1:
             self._tap_home = self._target.copy()
             self._approach_touched = len(self._touches)
-            self.events.append((t, "tap home", tuple(np.round(self._tap_home - self._proprio_err, 4))))
         self._tap_out = True
         self._t_touch = t
         self._reach_end = -1.0
@@ -820,7 +857,7 @@ class Policy:
         # a vibration felt but its side not yet told, or one expected (the cue learned) and not
         # yet felt: wait for it, a reaction time and the side's integration
         wait = p.close_hold_s
-        if (n.felt and not n.side) or (not n.felt and self.cue_trust > 0.5):
+        if (n.felt and not n.side) or (not n.felt and self.cue_trust > p.cue_expect_trust):
             wait += self._reaction + p.side_wait_s
         if self._stall_t >= 0 and t - self._stall_t >= wait:
             verdict = self._closure_verdict(n)
@@ -834,17 +871,18 @@ class Policy:
                 # felt where the object touches the fingers: adjust and grasp again without
                 # letting go of the place (half the offset when going shallower: a deep grasp
                 # still holds)
-                sgn = 1.0 if verdict == "deeper" else -0.5
-                d = sgn * max(0.01, abs(x_hat - k.x_good) * k.finger_length_m)
-                self._opening_until = t + 0.5 * p.open_time_s
-                self._move(t + 0.2, self._target + d * self._a, p.approach_speed_m_s)
+                sgn = 1.0 if verdict == "deeper" else -p.location_hedge
+                d = sgn * max(p.adjust_min_m, abs(x_hat - k.x_good) * k.finger_length_m)
+                self._opening_until = t + p.adjust_open_frac * p.open_time_s
+                self._move(t + p.adjust_delay_s, self._target + d * self._a,
+                           p.approach_speed_m_s)
                 self._enter(Phase.ADJUST, t)
             elif verdict == "outside":
                 self._shift_next(p.dorsal_shift_m * self._finger_sign(), 0.0, relative=True)
                 self._open_then_fail(t)
             else:
                 self._open_then_fail(t)
-        elif (t - self.t_phase > p.close_give_up_s and self._travel < 0.005 and not self._held
+        elif (t - self.t_phase > p.close_give_up_s and self._travel < p.moved_m and not self._held
               and self.rezeros == 0):
             # closing a long time and the fingers never moved: the hand does not obey
             self.events.append((t, "re-zero", "CLOSE: does not close"))
@@ -885,9 +923,8 @@ class Policy:
     def _location_sd(self, x_hat: float) -> float:
         """SD (m along the approach) of a felt location x̂: the intensity's Weber noise through
         x = 1 − (I/A)², |dx/dlnI| = 2(1 − x)."""
-        jnd = getattr(self.cues.p, "jnd_intensity_db", 3.0)
-        w = jnd / 20.0 * math.log(10.0)
-        return max(0.002, 2.0 * (1.0 - x_hat) * w * self.k.finger_length_m)
+        w = self.cues.p.jnd_intensity_db / 20.0 * math.log(10.0)
+        return max(self.p.location_sd_min_m, 2.0 * (1.0 - x_hat) * w * self.k.finger_length_m)
 
     def _on_adjust(self, n: Notice, pr: Proprioception) -> None:
         self._opening(n.t)
@@ -910,7 +947,7 @@ class Policy:
             # the vibration stopped, or nothing has vibrated 0.3 s into the carry: as much as
             # the cue is trusted, evidence of an empty hand
             news = tp.offset_t > self._offset_seen
-            if news or (not self._silent_noted and t - self._carry_t0 > 0.3):
+            if news or (not self._silent_noted and t - self._carry_t0 > self.p.carry_settle_s):
                 self._offset_seen = max(self._offset_seen, tp.offset_t)
                 self._silent_noted = True
                 if self.trusts_cue and not self.hand.vibration_lost() > self.p.criterion:
@@ -922,12 +959,12 @@ class Policy:
             self._load_ref = [fz, fz, t]
             return False
         slow, fast, t0 = self._load_ref
-        slow += 0.02 * (fz - slow)         # ~0.5 s: the load one is used to
-        fast += 0.2 * (fz - fast)          # ~50 ms: what is felt now
+        slow += self.p.period_s / self.p.load_slow_s * (fz - slow)   # the load one is used to
+        fast += self.p.period_s / self.p.load_fast_s * (fz - fast)   # what is felt now
         self._load_ref = [slow, fast, t0]
         # the hand got suddenly lighter (the 100 g object weighs 1 N; wrist_force_n is the
         # hand's pull on the arm, −z down) by more than the participant notices
-        return (t - t0 > 0.3
+        return (t - t0 > self.p.carry_settle_s
                 and fast - slow > self.p.drop_load_factor * self.cues.p.wrist_force_threshold_n)
 
     def _after_drop(self, t: float) -> None:
@@ -948,10 +985,11 @@ class Policy:
             # lost grasp says which way to move along the fingers; without one the participant
             # tries the next position of the search pattern
             x = self._lost_x_hat
-            if math.isfinite(x) and abs(x - k.x_good) > 0.1:
-                self._shift_next(0.0, 0.5 * (x - k.x_good) * k.finger_length_m, relative=True)
+            if math.isfinite(x) and abs(x - k.x_good) > p.lost_x_min:
+                self._shift_next(0.0, p.location_hedge * (x - k.x_good) * k.finger_length_m,
+                                 relative=True)
             self.n_search += 1
-        self._move(t, self._target + np.array([0.0, 0.0, 0.02]), p.explore_speed_m_s)
+        self._move(t, self._target + np.array([0.0, 0.0, p.drop_raise_m]), p.explore_speed_m_s)
         self._enter(Phase.BACKOFF, t)
 
     def _on_carry(self, n: Notice, pr: Proprioception) -> None:
@@ -973,7 +1011,7 @@ class Policy:
             self._rim_tries = 0
             self._rim_lift = False
             self._place_goal = self.place_belief.copy()
-            self._move(t, self.place_belief + np.array([0.0, 0.0, p.lift_m + 0.01]),
+            self._move(t, self.place_belief + np.array([0.0, 0.0, p.lift_m + p.place_margin_m]),
                        p.transport_speed_m_s)
             self._enter(Phase.TRANSPORT, t)
         elif n.done and self._rim_lift:
@@ -982,12 +1020,12 @@ class Policy:
             g[2] = self._target[2]
             self._move(t, g, p.approach_speed_m_s)
         elif n.done:
-            goal = self._place_goal - np.array([0.0, 0.0, 0.01])
+            goal = self._place_goal - np.array([0.0, 0.0, p.place_margin_m])
             tp = n.tp
             if n.felt and n.side == 1 and math.isfinite(tp.x_hat):
                 # the felt contact location says where the object sits along the fingers
                 # (hedged: half the felt offset, the estimate is noisy)
-                goal = goal + 0.5 * (k.x_good - tp.x_hat) * k.finger_length_m * self._a
+                goal = goal + p.location_hedge * (k.x_good - tp.x_hat) * k.finger_length_m * self._a
             self._move(t, goal, p.approach_speed_m_s)
             self._enter(Phase.LOWER, t)
 
@@ -997,9 +1035,9 @@ class Policy:
             self.events.append((t, "drop felt", self.phase.name))
             self._held = False
             self._after_drop(t)
-        elif self.cues.push_t > self.t_phase or n.done or t - self.t_phase > p.touch_wait_s:
+        elif self.cues.push_t > self.t_phase or n.done:
+            # the lowering ends on a touch, or at its planned end (below the believed set-down)
             high = self.felt_position(pr)[2] - self.place_belief[2]
-            self.events.append((t, "dbg wrist", tuple(np.asarray(pr.wrist_pos, float))))
             if high > p.rim_high_m and self._rim_tries < len(_RIM_TURNS):
                 # stopped well above the bin's floor: the object stands on the rim, so the
                 # bin's centre is about a half-width away from here, in a direction not known:
@@ -1027,7 +1065,7 @@ class Policy:
                     self.lesson = Lesson(d, sd)
                 self._release_pos = self.felt_position(pr)
                 self._release_p = self.hand.p_hold
-                self._target = self.felt_position(pr) + np.array([0.0, 0.0, 0.003])
+                self._target = self.felt_position(pr) + np.array([0.0, 0.0, p.release_raise_m])
                 self._seg = None
                 self._enter(Phase.OPEN, t)
 
@@ -1049,7 +1087,7 @@ class Policy:
             # the experimenter did not end the trial: the object is not in the end bin. Either
             # it was carried and let go beside the bin, or the carry was empty and it is still
             # where it was: search the likelier place (the belief in the hand at the set-down)
-            p_carried = getattr(self, "_release_p", 0.5)
+            p_carried = self._release_p
             self.where.set({"released": (self._release_pos, p_carried),
                             "start": (self.first_aim, 1.0 - p_carried)})
             site = self.where.best
@@ -1071,12 +1109,12 @@ class Policy:
                 self._rezero_leg = 2          # arrived: rest (the controller takes the last 1 s)
                 self._rest_from = t
         elif (t - self._rest_from >= p.rezero_rest_s
-              and t - self.t_phase >= p.rezero_travel_s - 0.5):
+              and t - self.t_phase >= p.rezero_travel_s - p.rezero_settle_s):
             self._rezero_now = True
             self.rezeros += 1
             self._go_to_site(self._site)
             self._start_attempt(t)
-            self._opening_until = t + 0.2 + p.open_time_s   # (after the re-zero's tick)
+            self._opening_until = t + p.rezero_open_delay_s + p.open_time_s
 
     _HANDLERS = {
         Phase.START: _on_start, Phase.REACH: _on_reach, Phase.APPROACH: _on_approach,
