@@ -280,3 +280,25 @@ def test_a_hand_sluggish_after_a_re_zero_is_squeezed_harder(floor):
     assert r.signals["aperture"].min() < 0.04, r.extra["events"][:6]
     r = sluggish(effort_rise_s=1e9)
     assert r.signals["aperture"].min() > 0.08, r.extra["events"][:6]
+
+
+@pytest.mark.slow
+def test_finger_taps_touch_the_object_with_the_strip_before_the_grasp():
+    """Exploration is physical: after the approach, each lateral tap brings the fingers'
+    palmar face (the contact-location strip) onto the object, so the strip counts contact
+    onsets before the grasp (the paper's exploration contacts), in PROBE; the thumb pad is not
+    what the taps touch."""
+    from myotact.study.metrics import contact_onsets, grasp_index
+    cfg = Config.default()
+    r = run(make(0, **SKILLED, explore_taps=5), "standard", seed=0, limit_s=20.0)
+    s = r.signals
+    k_grasp = grasp_index(s["pressure"], cfg.reflex.p_grasp_v, hold_ticks=1000) or r.steps
+    onsets = contact_onsets(s["contact_side"], debounce_ticks=20)
+    before = onsets[onsets < k_grasp]
+    phases = np.zeros(r.steps, dtype=int)
+    for t, ph in r.extra["phases"]:
+        phases[int(round(t * 1000)):] = ph
+    probe = phases == Phase.PROBE
+    assert int(np.sum(probe[before])) >= 3, (len(before), r.extra["events"])
+    # in PROBE the thumb pad stays below the grasp threshold (the taps touch with the fingers)
+    assert float(np.max(s["pressure"][probe])) < cfg.reflex.p_grasp_v

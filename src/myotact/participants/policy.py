@@ -318,9 +318,11 @@ def _quat_yaw(q: np.ndarray, yaw_rad: float) -> np.ndarray:
     return np.array([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w])
 
 
-#: the order of the directions (in steps of 45°, from the one toward the remembered end bin) in
-#: which a participant moves an object that stood on the end bin's rim
-_RIM_TURNS = (0, 1, -1, 2, -2, 3, -3, 4)
+#: the order of the directions (in steps of 45° from the carry's direction) in which a
+#: participant moves an object that stood on the end bin's rim: along the carry first (forward,
+#: back: a memory-guided movement errs mostly along its direction, Gordon et al. 1994), then
+#: across it, then the diagonals
+_RIM_TURNS = (0, 4, 2, -2, 1, -1, 3, -3)
 #: a reach longer than this (m, horizontal) goes over the bins' walls (the bins are 17.5 cm
 #: apart, 5.1 and 7.6 cm tall), this high above the higher of its ends (m)
 _FAR_M = 0.08
@@ -428,6 +430,7 @@ class Policy:
         self._at_release = False
         self._rim_tries = 0
         self._rim_lift = False
+        self._rim_centre = None
         self._place_goal = None
         self.twitch = TwitchMonitor(params, reaction_s)
         self.drift = DriftMonitor(params)
@@ -813,8 +816,13 @@ class Policy:
         elif not self._tap_out and n.done:
             if self._taps < p.explore_taps:
                 self._tap(t)
-            else:
+            elif self._approach_touched:
                 self._begin_close(t)
+            else:
+                # the object is between fingers and thumb, and the approach went the overshoot
+                # past the practised grasp: take it back, and close at the practised depth
+                self._move(t, self._tap_home - p.overshoot_m * self._a, p.explore_speed_m_s)
+                self._enter(Phase.ADJUST, t)
         elif t - self.t_phase > p.touch_wait_s:
             self._seg = None
             self._target = self._tap_home.copy()
@@ -1043,14 +1051,17 @@ class Policy:
                 # bin's centre is about a half-width away from here, in a direction not known:
                 # lift a little and try the directions in turn, toward the remembered bin first
                 here = self.felt_position(pr)
-                d = self.place_belief[:2] - here[:2]
+                if self._rim_tries == 0:
+                    self._rim_centre = here.copy()     # where it first stood on the rim
+                d = self._bin_shift[:2]
                 a0 = math.atan2(d[1], d[0]) if np.hypot(*d) > _TINY_M else \
                     math.atan2(self._a[1], self._a[0])
                 a = a0 + _RIM_TURNS[self._rim_tries] * math.pi / 4.0
                 self.events.append((t, "on the rim", f"{high * 100:.1f} cm high"))
                 self._rim_tries += 1
-                self._place_goal = np.array([here[0] + k.bin_half_width_m * math.cos(a),
-                                             here[1] + k.bin_half_width_m * math.sin(a),
+                c = self._rim_centre
+                self._place_goal = np.array([c[0] + k.bin_half_width_m * math.cos(a),
+                                             c[1] + k.bin_half_width_m * math.sin(a),
                                              self.place_belief[2]])
                 self._move(t, here + np.array([0.0, 0.0, p.rim_high_m]), p.approach_speed_m_s)
                 self._enter(Phase.TRANSPORT, t)
