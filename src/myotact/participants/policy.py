@@ -318,11 +318,12 @@ def _quat_yaw(q: np.ndarray, yaw_rad: float) -> np.ndarray:
     return np.array([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w])
 
 
-#: the order of the directions (in steps of 45° from the carry's direction) in which a
-#: participant moves an object that stood on the end bin's rim: along the carry first (forward,
-#: back: a memory-guided movement errs mostly along its direction, Gordon et al. 1994), then
-#: across it, then the diagonals
-_RIM_TURNS = (0, 4, 2, -2, 1, -1, 3, -3)
+#: where a participant moves an object that stood on the end bin's rim, in steps of the bin's
+#: clearance (along the carry, across it) from where it first stood: along the carry first,
+#: forward and back (a memory-guided movement errs mostly along its direction, Gordon et al.
+#: 1994), then across it, the diagonals, and a second ring along and across
+_RIM_STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, -1), (1, -1), (-1, 1), (2, 0),
+              (-2, 0), (0, 2), (0, -2))
 #: a reach longer than this (m, horizontal) goes over the bins' walls (the bins are 17.5 cm
 #: apart, 5.1 and 7.6 cm tall), this high above the higher of its ends (m)
 _FAR_M = 0.08
@@ -1046,23 +1047,23 @@ class Policy:
         elif self.cues.push_t > self.t_phase or n.done:
             # the lowering ends on a touch, or at its planned end (below the believed set-down)
             high = self.felt_position(pr)[2] - self.place_belief[2]
-            if high > p.rim_high_m and self._rim_tries < len(_RIM_TURNS):
-                # stopped well above the bin's floor: the object stands on the rim, so the
-                # bin's centre is about a half-width away from here, in a direction not known:
-                # lift a little and try the directions in turn, toward the remembered bin first
+            if high > p.rim_high_m and self._rim_tries < len(_RIM_STEPS):
+                # stopped well above the bin's floor: the object stands on the rim, off the
+                # opening by more than the clearance (inner half-width less the object's
+                # radius) in a direction not known: lift a little and try positions a
+                # clearance's width apart (so that together they cover the plane)
                 here = self.felt_position(pr)
                 if self._rim_tries == 0:
                     self._rim_centre = here.copy()     # where it first stood on the rim
                 d = self._bin_shift[:2]
-                a0 = math.atan2(d[1], d[0]) if np.hypot(*d) > _TINY_M else \
-                    math.atan2(self._a[1], self._a[0])
-                a = a0 + _RIM_TURNS[self._rim_tries] * math.pi / 4.0
+                u = d / np.hypot(*d) if np.hypot(*d) > _TINY_M else self._a[:2]
+                v = np.array([-u[1], u[0]])
+                step = 2.0 * (k.bin_half_width_m - 0.5 * k.object_diameter_m)
+                i, j = _RIM_STEPS[self._rim_tries]
                 self.events.append((t, "on the rim", f"{high * 100:.1f} cm high"))
                 self._rim_tries += 1
-                c = self._rim_centre
-                self._place_goal = np.array([c[0] + k.bin_half_width_m * math.cos(a),
-                                             c[1] + k.bin_half_width_m * math.sin(a),
-                                             self.place_belief[2]])
+                goal = self._rim_centre[:2] + step * (i * u + j * v)
+                self._place_goal = np.array([goal[0], goal[1], self.place_belief[2]])
                 self._move(t, here + np.array([0.0, 0.0, p.rim_high_m]), p.approach_speed_m_s)
                 self._enter(Phase.TRANSPORT, t)
                 self._rim_lift = True
