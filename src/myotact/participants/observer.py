@@ -73,6 +73,14 @@ class HandBelief:
     def holds(self) -> bool:
         return self.p_hold > self.p.criterion
 
+    def between_after_silent_tap(self) -> float:
+        """p(the object lies between fingers and thumb) after a finger tap whose whole reach
+        brought no vibration: the prior, and a silent tactor weighted by its trust (the same
+        likelihoods as at a closure: something between the fingers would have vibrated). With
+        trust 0 the silence says nothing and the prior stands."""
+        return 1.0 / (1.0 + math.exp(-(_logit(self.p.hold_prior)
+                                       + self.trust * self._llr_tactor(0))))
+
 
 class ObjectBelief:
     """Where is the object? Named hypotheses (position, probability); a search of the most

@@ -416,6 +416,7 @@ class Policy:
         self._tap_home = self._target.copy()
         self._t_touch = 0.0
         self._reach_end = -1.0
+        self._tap_felt = False
         self._approach_touched = 0
         self._touches: list = []
         self._legs: list = []
@@ -780,7 +781,7 @@ class Policy:
         Lederman & Klatzky 1987): from where the approach stopped (the tap's home) the open
         hand moves sideways toward the thumb's side until a touch is felt, or by the finger
         reach — the fingers' palmar face meets an object between fingers and thumb — and back;
-        ``explore_taps`` times, then it closes at home."""
+        again while the taps are felt, up to ``explore_taps``, then it closes."""
         self._taps += 1
         if self._taps == 1:
             self._tap_home = self._target.copy()
@@ -801,27 +802,32 @@ class Policy:
         waited = self._reach_end >= 0 and t - self._reach_end >= self._reaction
         if self._tap_out and (touched or waited):
             # the fingers felt the object (or nothing, all the reach): back to the tap's home
+            self._tap_felt = touched
             if touched:
                 self._touches.append(self.felt_position(pr))
                 self._stop_here(pr)
             self._tap_out = False
             self._move(t, self._tap_home, p.explore_speed_m_s)
-            if not self._touches[self._approach_touched:]:
-                # the first tap's whole finger reach met nothing: nothing lies between fingers
-                # and thumb here. If a touch stopped the approach, what it touched is beyond
-                # the thumb and the next attempt goes that way; else the next search position
+            if (not touched and self._taps == 1 and self.trusts_cue
+                    and not self.hand.between_after_silent_tap() > p.criterion):
+                # the first tap's whole finger reach and no vibration, from a tactor trusted:
+                # nothing lies between fingers and thumb here. If a touch stopped the
+                # approach, what it touched is beyond the thumb and the next attempt goes that
+                # way; else the next search position
                 self.events.append((t, "tap", "nothing between"))
                 if self._approach_touched:
                     self._shift_next(-p.dorsal_shift_m * self._finger_sign(), 0.0, relative=True)
                 self._failed(t)
         elif not self._tap_out and n.done:
-            if self._taps < p.explore_taps:
+            # another tap while the taps find the object (one felt nothing: nothing more to
+            # learn by tapping), then close
+            if self._tap_felt and self._taps < p.explore_taps:
                 self._tap(t)
             elif self._approach_touched:
                 self._begin_close(t)
             else:
-                # the object is between fingers and thumb, and the approach went the overshoot
-                # past the practised grasp: take it back, and close at the practised depth
+                # the approach went the overshoot past the practised grasp: take it back, and
+                # close at the practised depth
                 self._move(t, self._tap_home - p.overshoot_m * self._a, p.explore_speed_m_s)
                 self._enter(Phase.ADJUST, t)
         elif t - self.t_phase > p.touch_wait_s:
