@@ -121,6 +121,16 @@ def test_the_tactor_counts_only_as_much_as_it_is_trusted():
     assert trusted.closure(0.05, 2) < p0
 
 
+def test_a_silent_tap_says_nothing_between_only_with_a_trusted_tactor():
+    """After a finger tap that felt nothing, 'nothing between fingers and thumb' is believed
+    only as much as the tactor is trusted: with trust 0 (a tactor that never vibrated) the
+    prior stands; trusted, it falls below every person's criterion (U(0.35, 0.65))."""
+    pp = PolicyParams.from_config()
+    assert HandBelief(pp, trust=0.0).between_after_silent_tap() == pytest.approx(pp.hold_prior)
+    trusted = HandBelief(pp, trust=0.9).between_after_silent_tap()
+    assert trusted < 0.35 <= pp.criterion
+
+
 def test_cue_trust_is_learned_from_experience():
     p = person()
     assert p.cue_trust == 0.0
