@@ -823,13 +823,8 @@ class Policy:
             # learn by tapping), then close
             if self._tap_felt and self._taps < p.explore_taps:
                 self._tap(t)
-            elif self._approach_touched:
-                self._begin_close(t)
             else:
-                # the approach went the overshoot past the practised grasp: take it back, and
-                # close at the practised depth
-                self._move(t, self._tap_home - p.overshoot_m * self._a, p.explore_speed_m_s)
-                self._enter(Phase.ADJUST, t)
+                self._begin_close(t)      # at home: where the approach stopped (or its end)
         elif t - self.t_phase > p.touch_wait_s:
             self._seg = None
             self._target = self._tap_home.copy()
