@@ -1,5 +1,6 @@
 """Where the exploration contacts come from: per trial, the strip's contact onsets before the
-grasp by phase and side, the thumb pad's touches, and the participant's touch decisions.
+grasp by phase and side, the thumb pad's touches, the participant's decisions, where the object
+stood at each set-down and where it sat in the hand at each grasp verdict.
 
     PYTHONPATH=src python benchmarks/participants_contacts.py [--seed 0] [--index 0] [--trials 2]
 
@@ -68,15 +69,11 @@ for i in range(a.trials):
             o = s["object_pos"][k] - c
             print(f"   {t:5.1f} s {e} ({d}): object at dx {o[0] * 100:+.1f} dy {o[1] * 100:+.1f}"
                   f" cm, {o[2] * 100:.1f} cm up")
-    for t, e, d in r.extra.get("events", []):
-        if e == "tap home":
-            k = min(int(t * 1000), n - 1)
-            print("   tap home", np.round(np.array(d) - np.array(bench.geometry.grasp_pos), 3), "object", np.round(s["object_pos"][k] - bench.geometry.object_start_pos, 3), "aperture", round(float(s["aperture"][k]), 3))
-    for t, e, d in r.extra.get("events", []):
-        if e == "dbg wrist":
-            k = min(int(t * 1000), n - 1)
-            print(f"   {t:5.1f} set-down: object − wrist", np.round(s["object_pos"][k] - np.array(d), 3))
-    for t, v, w, x, ph in r.extra.get("grasps", []):
+    # each grasp verdict: where the object sat in the hand (object − wrist, less the good
+    # grasp's), cm, and the belief that it is held
+    nominal = np.asarray(bench.geometry.object_start_pos) - np.asarray(bench.geometry.grasp_pos)
+    for t, v, w, x, p_held in r.extra.get("grasps", []):
         k = min(int(t * 1000), n - 1)
-        print(f"   {t:5.1f} grasp {v}: object − wrist", np.round(s["object_pos"][k] - w, 3),
-              "nominal", np.round(np.array(bench.geometry.object_start_pos) - bench.geometry.grasp_pos, 3))
+        off = (s["object_pos"][k] - w - nominal) * 100
+        print(f"   {t:5.1f} s grasp {v} (p held {p_held:.2f}): object in the hand off the good grasp "
+              f"by {np.round(off, 1)} cm")
