@@ -416,7 +416,6 @@ class Policy:
         self._tap_home = self._target.copy()
         self._t_touch = 0.0
         self._reach_end = -1.0
-        self._tap_felt = False
         self._approach_touched = 0
         self._touches: list = []
         self._legs: list = []
@@ -781,7 +780,7 @@ class Policy:
         Lederman & Klatzky 1987): from where the approach stopped (the tap's home) the open
         hand moves sideways toward the thumb's side until a touch is felt, or by the finger
         reach — the fingers' palmar face meets an object between fingers and thumb — and back;
-        again while the taps are felt, up to ``explore_taps``, then it closes."""
+        ``explore_taps`` times, then it closes at home."""
         self._taps += 1
         if self._taps == 1:
             self._tap_home = self._target.copy()
@@ -802,7 +801,6 @@ class Policy:
         waited = self._reach_end >= 0 and t - self._reach_end >= self._reaction
         if self._tap_out and (touched or waited):
             # the fingers felt the object (or nothing, all the reach): back to the tap's home
-            self._tap_felt = touched
             if touched:
                 self._touches.append(self.felt_position(pr))
                 self._stop_here(pr)
@@ -819,9 +817,9 @@ class Policy:
                     self._shift_next(-p.dorsal_shift_m * self._finger_sign(), 0.0, relative=True)
                 self._failed(t)
         elif not self._tap_out and n.done:
-            # another tap while the taps find the object (one felt nothing: nothing more to
-            # learn by tapping), then close
-            if self._tap_felt and self._taps < p.explore_taps:
+            # the person's number of taps, felt or not (a silent brush is no evidence to a
+            # person whose tactor never vibrated), then close
+            if self._taps < p.explore_taps:
                 self._tap(t)
             else:
                 self._begin_close(t)      # at home: where the approach stopped (or its end)
