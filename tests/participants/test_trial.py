@@ -228,7 +228,7 @@ def test_a_hand_closed_by_drift_is_noticed_and_re_zeroed():
 def test_a_hand_held_open_by_drift_is_noticed_and_re_zeroed():
     """The extensor's drift outweighing the flexor: closing gives no command at all (the motor
     stays silent), which the participant notices and re-zeroes; then the hand closes."""
-    r = run(make(0, **SKILLED), limit_s=30.0, drift_floor=[0.0, 0.8])
+    r = run(make(0, **SKILLED, explore_taps=0), limit_s=30.0, drift_floor=[0.0, 0.8])
     events = r.extra["events"]
     assert r.rezeros >= 1, events[:10]
     t_detect, _, why = next(e for e in events if e[1] == "re-zero")
@@ -249,7 +249,7 @@ def test_a_grasp_on_the_bin_is_felt_held_fast_and_made_again_higher():
     Since issue 15 the flat-ended cylinder, tilted 3–5° against the bin's wall by the first
     grasp, can jam on the next one too (held fast again): it comes out at the third, higher
     still, after ≈ 22 s, hence the 30 s limit (was 20 s)."""
-    p = make(0, **SKILLED)
+    p = make(0, **SKILLED, explore_taps=0)      # (the taps would only delay the grasps)
     p.aim_correction = np.array([0.0, 0.0, -0.015])
     r = run(p, limit_s=30.0)
     events = r.extra["events"]
@@ -274,8 +274,8 @@ def test_a_hand_sluggish_after_a_re_zero_is_squeezed_harder(floor):
     the object. With the effort held at the practised level (the rise never ending) it stays
     open (session 3: seed 3's P01 scored 0 in 15 of its last 16 trials this way)."""
     def sluggish(**more):
-        return run(make(0, **SKILLED, **more), limit_s=12.0, drift_floor=[floor, 0.0],
-                   rezero=True)
+        return run(make(0, **SKILLED, explore_taps=1, **more), limit_s=12.0,
+                   drift_floor=[floor, 0.0], rezero=True)
     r = sluggish()
     assert r.signals["aperture"].min() < 0.04, r.extra["events"][:6]
     r = sluggish(effort_rise_s=1e9)
