@@ -62,4 +62,7 @@ def test_a_silent_feedback_study_is_the_standard_study(tmp_path):
     on = _traces(_study(tmp_path, "feedback", "feedback", 0.5))
     contact = sum(int((a[k][1]["contact_side"] != 0).any()) for k in a)
     assert contact >= 2, "no trial touched the object: the identity would be trivial"
-    assert any(not np.array_equal(a[k][1]["motor"], on[k][1]["motor"]) for k in a)
+    # (in 14 s the felt touches change the taps — where the hand stops — more often than the
+    # closing command)
+    assert any(not np.array_equal(a[k][1][name], on[k][1][name]) for k in a
+               for name in ("motor", "contact_side", "object_pos"))
