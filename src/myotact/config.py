@@ -378,6 +378,9 @@ class ParticipantsConfig:
                                  lo=0.01, hi=5.0)
     approach_speed_m_s: float = key(0.05, "m/s", "speed of the final approach by touch",
                                     lo=0.001, hi=1.0)
+    explore_speed_m_s: float = key(0.10, "m/s", "mean speed of the short moves near the object: "
+                                   "finger taps, back-offs, reaches between search positions "
+                                   "(assumption: twice approach_speed_m_s)", lo=0.001, hi=2.0)
     transport_speed_m_s: float = key(0.12, "m/s", "speed of lifting and transport without vision",
                                      lo=0.001, hi=5.0)
     close_s_mean: float = key(0.6, "1", "normalised closing command S_f the participant aims for",
@@ -424,24 +427,14 @@ class ParticipantsConfig:
     miss_likelihood: float = key(0.6, "1", "chance that a search of the right place finds "
                                  "nothing (the belief over where the object is; assumption)",
                                  lo=0.0, hi=0.99)
-    explore_taps_lo: int = key(3, "1", "taps to locate the object after a perceived touch, "
-                               "before closing (per participant, uniform integer lo..hi; "
+    explore_taps_lo: int = key(3, "1", "lateral finger taps to locate the object after each "
+                               "approach, before closing (per participant, uniform integer lo..hi; "
                                "van Polanen et al. 2014: serial touching; assumption)",
                                lo=0, hi=50)
     explore_taps_hi: int = key(10, "1", "upper end of the taps' draw", lo=0, hi=50)
-    explore_sweeps_lo: int = key(1, "1", "lateral sweeps of the open hand at the end of an "
-                                 "approach that touched nothing (per participant, uniform "
-                                 "integer lo..hi; lateral motion: Lederman & Klatzky 1987; "
-                                 "assumption)", lo=0, hi=20)
-    explore_sweeps_hi: int = key(3, "1", "upper end of the sweeps' draw", lo=0, hi=20)
-    sweep_m: float = key(0.02, "m", "a sweep moves the hand this far toward the thumb's side, "
-                         "and back (assumption)", lo=0.0, hi=0.1)
-    tap_back_m: float = key(0.012, "m", "how far the hand backs off between taps (assumption)",
-                            lo=0.0, hi=0.1)
-    tap_spread_m: float = key(0.006, "m", "sideways spread of successive taps (a sweep across "
-                              "the object; assumption)", lo=0.0, hi=0.1)
-    tap_push_m: float = key(0.004, "m", "a tap goes this far past the last felt touch "
-                            "(assumption)", lo=0.0, hi=0.05)
+    tap_push_m: float = key(0.004, "m", "a tap (the open hand moved sideways toward the "
+                            "thumb's side) goes this far past the fingers' closing travel onto "
+                            "the object, travel_hold_m (assumption)", lo=0.0, hi=0.05)
     aim_prior_sd_m: float = key(0.015, "m", "initial uncertainty of the learned aim "
                                 "(= reach_bias_sd_m: what practice leaves unknown)", lo=0.0,
                                 lo_open=True, hi=0.2)
@@ -523,9 +516,11 @@ class ParticipantsConfig:
     retract_m: float = key(0.08, "m", "the hand is lifted this far clear of the bins after a "
                            "release, before a re-zero and after the clatter (assumption)",
                            lo=0.0, hi=0.5)
-    dorsal_shift_m: float = key(0.03, "m", "after a dorsal touch the next attempt is shifted "
-                                "this far toward the fingers' side (assumption)", lo=0.0, hi=0.2)
-    touch_wait_s: float = key(3.0, "s", "a tap or a lowering that meets nothing ends after "
+    dorsal_shift_m: float = key(0.03, "m", "after a touch outside the hand (the back of the "
+                                "fingers; beyond the thumb: a finger tap that met nothing) the "
+                                "next attempt is shifted this far to that side (assumption)",
+                                lo=0.0, hi=0.2)
+    touch_wait_s: float = key(3.0, "s", "a finger tap that meets nothing ends after "
                               "this long (assumption)", lo=0.1, hi=60.0)
     side_wait_s: float = key(0.45, "s", "besides a reaction time, how long a closing waits for "
                              "a vibration's side to be told (the perception's 0.35 s window + "
@@ -543,6 +538,75 @@ class ParticipantsConfig:
     stuck_raise_m: float = key(0.015, "m", "after a lift caught on a bin, grasps are made this "
                                "much higher (bench: the object stands 4.4 cm above the rim)",
                                lo=0.0, hi=0.2)
+    # constants of the movements, the senses and the decisions
+    vision_error_frac: float = key(0.2, "1", "practice with vision: reach and placement errors are "
+                                   "this fraction of those without vision (visually guided "
+                                   "movement; assumption)", lo=0.0, hi=1.0)
+    release_sd_z_frac: float = key(0.5, "1", "vertical error of the remembered release place, "
+                                   "as a fraction of release_sd_m (assumption)", lo=0.0, hi=1.0)
+    place_sd_z_frac: float = key(0.3, "1", "vertical error of the remembered end-bin position, "
+                                 "as a fraction of place_sd_m (the set-down ends on the touch; "
+                                 "assumption)", lo=0.0, hi=1.0)
+    search_rings: int = key(7, "1", "rings of the search pattern (one deeper, two sideways "
+                            "positions per ring of search_step_m; assumption)", lo=1, hi=100)
+    search_side_depth_frac: float = key(0.5, "1", "a sideways search position of ring r is also "
+                                        "this fraction of r·search_step_m deeper (assumption)",
+                                        lo=0.0, hi=2.0)
+    min_move_s: float = key(0.15, "s", "shortest duration of a movement segment (assumption: "
+                            "the fastest voluntary arm movements)", lo=0.0, hi=5.0)
+    pregrasp_raise_m: float = key(0.01, "m", "the pre-grasp point and a back-off are this much "
+                                  "higher than the grasp (clear of the rim; assumption)",
+                                  lo=0.0, hi=0.1)
+    motor_quiet_m_s: float = key(0.01, "m/s", "closing, the motor sounds quiet when the fingers "
+                                 "are slower than this (assumption)", lo=0.0, hi=1.0)
+    still_m_s: float = key(0.005, "m/s", "fingers slower than this are heard still (the effort "
+                           "monitor's silent command; assumption)", lo=0.0, hi=1.0)
+    moved_m: float = key(0.005, "m", "heard finger travel below this is 'the fingers did not "
+                         "move' (about 1/10 of a closure on the object; assumption)",
+                         lo=0.0, hi=0.1)
+    intent_settle_s: float = key(0.5, "s", "this long after the last command, fingers moving "
+                                 "are drift, not the command's tail (assumption)", lo=0.0,
+                                 hi=10.0)
+    close_settle_s: float = key(0.3, "s", "this long after a closing command, the open hand is "
+                                "watched for twitches (assumption)", lo=0.0, hi=10.0)
+    cue_expect_trust: float = key(0.5, "1", "trust in the tactor above which a vibration is "
+                                  "expected at a closure, and waited for (assumption)",
+                                  lo=0.0, hi=1.0)
+    location_hedge: float = key(0.5, "1", "share of a felt location's offset acted on, going "
+                                "shallower, re-grasping a lost object or setting down (the "
+                                "estimate is noisy; assumption)", lo=0.0, hi=1.0)
+    adjust_min_m: float = key(0.01, "m", "smallest move along the approach after a felt "
+                              "location asks for a deeper or shallower grasp (assumption)",
+                              lo=0.0, hi=0.1)
+    adjust_open_frac: float = key(0.5, "1", "such an adjustment opens the hand for this fraction "
+                                  "of open_time_s (assumption)", lo=0.0, hi=1.0)
+    adjust_delay_s: float = key(0.2, "s", "such an adjustment moves after the fingers have begun "
+                                "to open, this long (assumption)", lo=0.0, hi=2.0)
+    location_sd_min_m: float = key(0.002, "m", "floor of the SD of a felt location's lesson "
+                                   "(assumption)", lo=0.0, lo_open=True, hi=0.1)
+    carry_settle_s: float = key(0.3, "s", "into a carry this long, a silent tactor and a "
+                                "lighter hand are evidence of a drop (assumption)", lo=0.0,
+                                hi=10.0)
+    load_slow_s: float = key(0.5, "s", "time constant of the load one is used to (the drop "
+                             "percept's reference; assumption)", lo=0.01, hi=10.0)
+    load_fast_s: float = key(0.05, "s", "time constant of the load felt now (assumption)",
+                             lo=0.01, hi=10.0)
+    lost_x_min: float = key(0.1, "1", "a lost grasp's felt location this far (0..1 along the "
+                            "finger) from the good one shifts the re-grasp (assumption)",
+                            lo=0.0, hi=1.0)
+    drop_raise_m: float = key(0.02, "m", "after a drop the hand rises this far before searching "
+                              "(assumption)", lo=0.0, hi=0.2)
+    place_margin_m: float = key(0.01, "m", "the carry goes this far above lift_m over the end "
+                                "bin, and the lowering aims this far below the believed "
+                                "set-down (it ends on the touch; assumption)", lo=0.0, hi=0.1)
+    release_raise_m: float = key(0.003, "m", "at a set-down the hand is held this far above "
+                                 "where it stopped, so it opens without pressing (assumption)",
+                                 lo=0.0, hi=0.05)
+    rezero_settle_s: float = key(0.5, "s", "a re-zero is asked for once the rest has lasted "
+                                 "rezero_travel_s less this (assumption)", lo=0.0, hi=10.0)
+    rezero_open_delay_s: float = key(0.2, "s", "after a re-zero the hand is opened from this "
+                                     "long after it (the controller's re-zero tick; "
+                                     "assumption)", lo=0.0, hi=5.0)
     # gaze
     look_away_a: float = key(1.5, "1", "per-participant look-away proportion ~ Beta(a, b)",
                              lo=0.01, hi=100.0)

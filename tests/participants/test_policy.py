@@ -81,11 +81,11 @@ def test_policy_params_come_from_the_config():
     assert pp.place_sd_m == c.participants.place_sd_m == 0.007
     with pytest.raises(TypeError):
         PolicyParams()                           # no hidden defaults
-    c2 = c.replace(participants={"tap_back_m": 0.02, "reopen_s": 0.5, "miss_likelihood": 0.3})
+    c2 = c.replace(participants={"tap_push_m": 0.02, "reopen_s": 0.5, "miss_likelihood": 0.3})
     pp2 = PolicyParams.from_config(c2)
-    assert (pp2.tap_back_m, pp2.reopen_s, pp2.miss_likelihood) == (0.02, 0.5, 0.3)
+    assert (pp2.tap_push_m, pp2.reopen_s, pp2.miss_likelihood) == (0.02, 0.5, 0.3)
     drawn = Population(c2).draw("P01", np.random.default_rng(0)).policy
-    assert drawn.tap_back_m == 0.02 and c.participants.criterion_lo <= drawn.criterion \
+    assert drawn.tap_push_m == 0.02 and c.participants.criterion_lo <= drawn.criterion \
         <= c.participants.criterion_hi
 
 
@@ -119,6 +119,16 @@ def test_the_tactor_counts_only_as_much_as_it_is_trusted():
     trusted = HandBelief(pp, trust=0.9)
     assert trusted.closure(0.05, 1) > p0 > trusted.closure(0.05, 0)
     assert trusted.closure(0.05, 2) < p0
+
+
+def test_a_silent_tap_says_nothing_between_only_with_a_trusted_tactor():
+    """After a finger tap that felt nothing, 'nothing between fingers and thumb' is believed
+    only as much as the tactor is trusted: with trust 0 (a tactor that never vibrated) the
+    prior stands; trusted, it falls below every person's criterion (U(0.35, 0.65))."""
+    pp = PolicyParams.from_config()
+    assert HandBelief(pp, trust=0.0).between_after_silent_tap() == pytest.approx(pp.hold_prior)
+    trusted = HandBelief(pp, trust=0.9).between_after_silent_tap()
+    assert trusted < 0.35 <= pp.criterion
 
 
 def test_cue_trust_is_learned_from_experience():

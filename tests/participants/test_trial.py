@@ -108,9 +108,9 @@ def test_reflexes_change_outcomes_where_needed():
     still reaches 4.7 V, so nothing slides. The slip reflex's outcome is tested with jerks
     after a light grasp, below.)"""
     reflex_only = Condition("reflex-only", feedback=False, reflexes=True)
-    # without the exploration's taps and sweeps: with them the thumb pad bumps the object
+    # without the exploration's taps: with them the fingers and the thumb pad bump the object
     # before the grasp and the slip reflex answers some bumps with pulses (counted as slips)
-    NO_TAPS = dict(SKILLED, explore_taps=0, explore_sweeps=0)
+    NO_TAPS = dict(SKILLED, explore_taps=0)
     loaded = 0
     drop = []
     slips = {"reflex": 0, "none": 0}
@@ -228,7 +228,7 @@ def test_a_hand_closed_by_drift_is_noticed_and_re_zeroed():
 def test_a_hand_held_open_by_drift_is_noticed_and_re_zeroed():
     """The extensor's drift outweighing the flexor: closing gives no command at all (the motor
     stays silent), which the participant notices and re-zeroes; then the hand closes."""
-    r = run(make(0, **SKILLED), limit_s=30.0, drift_floor=[0.0, 0.8])
+    r = run(make(0, **SKILLED, explore_taps=0), limit_s=30.0, drift_floor=[0.0, 0.8])
     events = r.extra["events"]
     assert r.rezeros >= 1, events[:10]
     t_detect, _, why = next(e for e in events if e[1] == "re-zero")
@@ -249,7 +249,7 @@ def test_a_grasp_on_the_bin_is_felt_held_fast_and_made_again_higher():
     Since issue 15 the flat-ended cylinder, tilted 3–5° against the bin's wall by the first
     grasp, can jam on the next one too (held fast again): it comes out at the third, higher
     still, after ≈ 22 s, hence the 30 s limit (was 20 s)."""
-    p = make(0, **SKILLED)
+    p = make(0, **SKILLED, explore_taps=0)      # (the taps would only delay the grasps)
     p.aim_correction = np.array([0.0, 0.0, -0.015])
     r = run(p, limit_s=30.0)
     events = r.extra["events"]
@@ -274,9 +274,31 @@ def test_a_hand_sluggish_after_a_re_zero_is_squeezed_harder(floor):
     the object. With the effort held at the practised level (the rise never ending) it stays
     open (session 3: seed 3's P01 scored 0 in 15 of its last 16 trials this way)."""
     def sluggish(**more):
-        return run(make(0, **SKILLED, **more), limit_s=12.0, drift_floor=[floor, 0.0],
-                   rezero=True)
+        return run(make(0, **SKILLED, explore_taps=1, **more), limit_s=12.0,
+                   drift_floor=[floor, 0.0], rezero=True)
     r = sluggish()
     assert r.signals["aperture"].min() < 0.04, r.extra["events"][:6]
     r = sluggish(effort_rise_s=1e9)
     assert r.signals["aperture"].min() > 0.08, r.extra["events"][:6]
+
+
+@pytest.mark.slow
+def test_finger_taps_touch_the_object_with_the_strip_before_the_grasp():
+    """Exploration is physical: after the approach, each lateral tap brings the fingers'
+    palmar face (the contact-location strip) onto the object, so the strip counts contact
+    onsets before the grasp (the paper's exploration contacts), in PROBE; the thumb pad is not
+    what the taps touch."""
+    from myotact.study.metrics import contact_onsets, grasp_index
+    cfg = Config.default()
+    r = run(make(0, **SKILLED, explore_taps=5), "standard", seed=0, limit_s=20.0)
+    s = r.signals
+    k_grasp = grasp_index(s["pressure"], cfg.reflex.p_grasp_v, hold_ticks=1000) or r.steps
+    onsets = contact_onsets(s["contact_side"], debounce_ticks=20)
+    before = onsets[onsets < k_grasp]
+    phases = np.zeros(r.steps, dtype=int)
+    for t, ph in r.extra["phases"]:
+        phases[int(round(t * 1000)):] = ph
+    probe = phases == Phase.PROBE
+    assert int(np.sum(probe[before])) >= 3, (len(before), r.extra["events"])
+    # in PROBE the thumb pad stays below the grasp threshold (the taps touch with the fingers)
+    assert float(np.max(s["pressure"][probe])) < cfg.reflex.p_grasp_v

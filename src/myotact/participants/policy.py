@@ -54,7 +54,8 @@ class TaskKnowledge:
     wrist moves into the grasp; ``finger_dir``: horizontal unit vector from the thumb toward the
     fingers (the side a dorsal contact comes from); ``grasp_pos``: wrist position with the object
     well between thumb and fingers; ``place_pos``: wrist position with the held object in the end
-    bin; ``open_aperture_m`` / ``object_diameter_m``: how far the hand closes before it stops on
+    bin; ``bin_half_width_m``: the end bin's inner half-width (seen in practice);
+    ``open_aperture_m`` / ``object_diameter_m``: how far the hand closes before it stops on
     the object; ``closing_speed_m_s``: finger speed at full command; ``x_good``: where on the
     fingers (0 proximal .. 1 distal) the object touches in a good grasp (the bench's grasp point
     lies 6 cm along the 7.75 cm finger).
@@ -73,6 +74,7 @@ class TaskKnowledge:
     object_diameter_m: float = 0.02
     closing_speed_m_s: float = 0.3
     x_good: float = 0.75
+    bin_half_width_m: float = 0.016
 
     @classmethod
     def from_geometry(cls, geo) -> "TaskKnowledge":
@@ -85,7 +87,8 @@ class TaskKnowledge:
                    finger_dir=f("finger_dir"), finger_length_m=float(geo.finger_length_m),
                    open_aperture_m=float(geo.open_aperture_m),
                    object_diameter_m=float(geo.object_diameter_m),
-                   closing_speed_m_s=float(geo.closing_speed_m_s))
+                   closing_speed_m_s=float(geo.closing_speed_m_s),
+                   bin_half_width_m=0.5 * float(geo.end_bin_size[0]) - float(geo.bin_wall_m))
 
 
 @dataclass(slots=True)
@@ -127,7 +130,7 @@ class Phase(IntEnum):
     DONE = 12
     PROBE = 13
     ADJUST = 14
-    SWEEP = 15
+    SWEEP = 15          # not entered since the taps replaced the sweeps (kept: recorded numbers)
 
 
 @dataclass(frozen=True)
@@ -140,6 +143,7 @@ class PolicyParams:
     start_delay_s: float
     reach_speed_m_s: float
     approach_speed_m_s: float
+    explore_speed_m_s: float
     transport_speed_m_s: float
     back_off_m: float
     overshoot_m: float
@@ -177,10 +181,6 @@ class PolicyParams:
     miss_likelihood: float
     # exploration and search
     explore_taps: int
-    explore_sweeps: int
-    sweep_m: float
-    tap_back_m: float
-    tap_spread_m: float
     tap_push_m: float
     search_step_m: float
     search_max: int
@@ -219,6 +219,34 @@ class PolicyParams:
     drop_load_factor: float
     short_travel_frac: float
     rim_high_m: float
+    # constants of the movements, the senses and the decisions (each a config key)
+    vision_error_frac: float
+    release_sd_z_frac: float
+    place_sd_z_frac: float
+    search_rings: int
+    search_side_depth_frac: float
+    min_move_s: float
+    pregrasp_raise_m: float
+    motor_quiet_m_s: float
+    still_m_s: float
+    moved_m: float
+    intent_settle_s: float
+    close_settle_s: float
+    cue_expect_trust: float
+    location_hedge: float
+    adjust_min_m: float
+    adjust_open_frac: float
+    adjust_delay_s: float
+    location_sd_min_m: float
+    carry_settle_s: float
+    load_slow_s: float
+    load_fast_s: float
+    lost_x_min: float
+    drop_raise_m: float
+    place_margin_m: float
+    release_raise_m: float
+    rezero_settle_s: float
+    rezero_open_delay_s: float
 
     @classmethod
     def from_config(cls, config=None, **draws) -> "PolicyParams":
@@ -240,7 +268,6 @@ class PolicyParams:
             sd_yaw_deg=c.reach_sd_yaw_deg, close_s=c.close_s_mean,
             criterion=0.5 * (c.criterion_lo + c.criterion_hi),
             explore_taps=int(round(0.5 * (c.explore_taps_lo + c.explore_taps_hi))),
-            explore_sweeps=int(round(0.5 * (c.explore_sweeps_lo + c.explore_sweeps_hi))),
             look_away_rate_hz=look_q / ((1.0 - look_q) * c.glance_mean_s))
         names = {f.name for f in fields(cls)}
         same = {n: getattr(c, n) for n in names if n not in central and hasattr(c, n)}
@@ -291,13 +318,25 @@ def _quat_yaw(q: np.ndarray, yaw_rad: float) -> np.ndarray:
     return np.array([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w])
 
 
-#: where a participant feels for the end bin after landing on its rim (m, world x/y)
-_RIM_PATTERN = ((0.007, 0.0), (-0.007, 0.0), (0.0, 0.007), (0.0, -0.007), (0.007, 0.007),
-                (-0.007, -0.007), (0.007, -0.007), (-0.007, 0.007), (0.012, 0.0), (-0.012, 0.0))
+#: where a participant moves an object that stood on the end bin's rim, in steps of the bin's
+#: clearance (along the carry, across it) from where it first stood: along the carry first,
+#: forward and back (a memory-guided movement errs mostly along its direction, Gordon et al.
+#: 1994), then across it, the diagonals, and a second ring along and across
+_RIM_STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, -1), (1, -1), (-1, 1), (2, 0),
+              (-2, 0), (0, 2), (0, -2))
 #: a reach longer than this (m, horizontal) goes over the bins' walls (the bins are 17.5 cm
 #: apart, 5.1 and 7.6 cm tall), this high above the higher of its ends (m)
 _FAR_M = 0.08
 _CLEAR_M = 0.08
+#: numerical guard: a horizontal distance below this (m) has no direction
+_TINY_M = 1e-6
+#: a min-jerk segment's peak speed is 1.875 × its mean speed (mathematics of the profile)
+_MIN_JERK_PEAK = 1.875
+#: numerical guard: movement speeds are at least this (m/s)
+_SLOW_M_S = 1e-3
+#: an opening that is to go on is extended by this many policy periods (so it carries to the
+#: next period; not a model constant)
+_KEEP_PERIODS = 2.0
 #: phases in which the hand is meant to be open and still (a closing heard then is a twitch)
 _OPEN_PHASES = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.PROBE, Phase.SWEEP,
                           Phase.WAIT))
@@ -330,7 +369,7 @@ class Policy:
         #: practice with vision: the hand and object are watched, so reach and placement
         #: errors are those of visually guided movement (× 0.2) and the gaze is on the hand
         self.vision = bool(vision)
-        self._err = 0.2 if self.vision else 1.0
+        self._err = params.vision_error_frac if self.vision else 1.0
         self._aim = np.zeros(3) if aim_correction is None else np.asarray(aim_correction, float)
         self.cue_trust = float(cue_trust)
         self.cue_experience = [0, 0]      # closures taken as held: [vibration felt, silent]
@@ -373,24 +412,26 @@ class Policy:
         self._rezero_leg = 0
         self._rest_from = 0.0
         self._taps = 0
-        self._tap_back = False
+        self._tap_out = False
+        self._tap_home = self._target.copy()
+        self._t_touch = 0.0
+        self._reach_end = -1.0
+        self._approach_touched = 0
         self._touches: list = []
         self._legs: list = []
         self._stall_after = 0.0
         self._stopped_short = False
-        self._sweeps = 0
-        self._sweep_out = False
-        self._sweep_t = 0.0
-        self._sweep_home = self._target.copy()
         self._leg_speed = params.reach_speed_m_s
         self._carry_t0 = 0.0
         self._offset_seen = -1.0
         self._silent_noted = False
         self._lost_x_hat = math.nan
         self._release_pos = np.asarray(know.place_pos, float)
+        self._release_p = params.hold_prior
         self._at_release = False
         self._rim_tries = 0
         self._rim_lift = False
+        self._rim_centre = None
         self._place_goal = None
         self.twitch = TwitchMonitor(params, reaction_s)
         self.drift = DriftMonitor(params)
@@ -429,7 +470,7 @@ class Policy:
         self._at_release = at is not None
         if at is not None:
             self.belief = np.asarray(at, float) + e * m.normal(0.0, p.release_sd_m, 3) * np.array(
-                [1.0, 1.0, 0.5])
+                [1.0, 1.0, p.release_sd_z_frac])
         self._yaw = e * math.radians(m.normal(0.0, p.sd_yaw_deg))
         self._grasp_quat = _quat_yaw(np.asarray(k.grasp_quat, float), self._yaw)
         self.search_offsets = self._search_pattern()
@@ -440,7 +481,7 @@ class Policy:
     def _remember_end_bin(self) -> None:
         """Draw the remembered end-bin position (memory error, smaller in height)."""
         self._place_err = self._err * self.rngs.memory.normal(0.0, self.p.place_sd_m, 3) \
-            * np.array([1, 1, 0.3])
+            * np.array([1.0, 1.0, self.p.place_sd_z_frac])
         self.place_belief = np.asarray(self.k.place_pos, float) + self._place_err
 
     @property
@@ -454,10 +495,10 @@ class Policy:
         is narrow against ±4 cm sideways)."""
         st = self.p.search_step_m
         pat = []
-        for ring in range(1, 8):
+        for ring in range(1, self.p.search_rings + 1):
             pat.append((0.0, ring * st))
             for sgn in (1, -1):
-                pat.append((sgn * ring * st, ring * st * 0.5))
+                pat.append((sgn * ring * st, ring * st * self.p.search_side_depth_frac))
         return pat
 
     def _go_to_site(self, name: str) -> None:
@@ -476,7 +517,7 @@ class Policy:
         d = float(np.linalg.norm(goal - start))
         if self.p.motor_endpoint_cv > 0 and d > 0:
             goal = goal + self.rngs.motor.normal(0.0, self.p.motor_endpoint_cv * d, 3)
-        dur = max(0.15, 1.875 * d / max(speed, 1e-3))   # min-jerk peak speed 1.875 × mean
+        dur = max(self.p.min_move_s, _MIN_JERK_PEAK * d / max(speed, _SLOW_M_S))
         self._seg = (start, goal, t, dur)
         if quat is not None:
             self._quat = np.asarray(quat, float)
@@ -516,8 +557,8 @@ class Policy:
         self._taps = 0
         self._touches = []
         g = self._approach_goal()
-        pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, 0.01])
-        speed = self.p.reach_speed_m_s if self.n_search == 0 else self.p.approach_speed_m_s * 2
+        pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, self.p.pregrasp_raise_m])
+        speed = self.p.reach_speed_m_s if self.n_search == 0 else self.p.explore_speed_m_s
         self._legs = []
         if (np.linalg.norm(pre[:2] - self._target[:2]) > _FAR_M
                 and self._target[2] < pre[2] + 0.5 * _CLEAR_M):
@@ -542,8 +583,9 @@ class Policy:
             self._go_to_site(site)
         elif self.n_search > self.p.search_max:
             self._new_belief()
-        back = self._target - self.p.back_off_m * self._a + np.array([0.0, 0.0, 0.01])
-        self._move(t, back, self.p.approach_speed_m_s * 2.0)
+        back = self._target - self.p.back_off_m * self._a + np.array([0.0, 0.0,
+                                                                      self.p.pregrasp_raise_m])
+        self._move(t, back, self.p.explore_speed_m_s)
         self._enter(Phase.BACKOFF, t)
 
     def _open_then_fail(self, t: float, count: bool = True) -> None:
@@ -615,9 +657,10 @@ class Policy:
         self._last_t = t
         # the motor's sound stops while flexing: a stall, or the over-grasp reflex easing it off
         # (only once the fingers have moved, and for ``quiet_s``: a brief pause is not a stall)
-        quiet = pr.stalled or (self.phase == Phase.CLOSE and abs(pr.finger_speed_m_s) < 0.01)
+        quiet = pr.stalled or (self.phase == Phase.CLOSE
+                              and abs(pr.finger_speed_m_s) < self.p.motor_quiet_m_s)
         self._quiet = self._quiet + dt if quiet else 0.0
-        stopped = ((self.phase != Phase.CLOSE or self._travel > 0.005)
+        stopped = ((self.phase != Phase.CLOSE or self._travel > self.p.moved_m)
                    and self._quiet >= self.p.quiet_s)
         self.cues.update(t, stopped, pr.wrist_force_n)
         done = self._seg_update(t)
@@ -633,11 +676,11 @@ class Policy:
         Returns (reopen now, keep opening)."""
         t, p, ph = n.t, self.p, self.phase
         speed = pr.finger_speed_m_s
-        idle = ph in _IDLE_PHASES and t - self._last_intent_t > 0.5
+        idle = ph in _IDLE_PHASES and t - self._last_intent_t > p.intent_settle_s
         self.drift.update(n.dt, idle, ph in _AT_REST_OPEN, speed)
         open_phase = ph in _OPEN_PHASES
         open_idle = (open_phase and not self._held and not self.twitch.reopening(t)
-                     and t - self._last_close_t > 0.3)
+                     and t - self._last_close_t > p.close_settle_s)
         tp = n.tp
         touched_t = max(self.cues.push_t, tp.onset_t if tp is not None else -1.0)
         reopen, answered, again = self.twitch.update(
@@ -647,13 +690,13 @@ class Policy:
             self.drift.unintended_m = 0.0
         opening = ((ph in (Phase.BACKOFF, Phase.ADJUST, Phase.DONE) and self._opening_until > t)
                    or reopen or ph == Phase.OPEN)
-        silent = not pr.stalled and abs(speed) < 0.005
+        silent = not pr.stalled and abs(speed) < p.still_m_s
         silent_closing = (ph == Phase.CLOSE and self._stall_t < 0 and silent and not n.felt
-                          and (self._travel < 0.005 or self._stopped_short))
+                          and (self._travel < p.moved_m or self._stopped_short))
         keep, (stuck_open, stuck_close) = self.effort.update(
             n.dt, opening, ph == Phase.CLOSE, silent_closing, self._travel, speed)
         if keep and ph in (Phase.BACKOFF, Phase.ADJUST, Phase.DONE):
-            self._opening_until = max(self._opening_until, t + 2.0 * p.period_s)
+            self._opening_until = max(self._opening_until, t + _KEEP_PERIODS * p.period_s)
         stuck = ((stuck_open and ph != Phase.OPEN) or stuck_close) and self.rezeros == 0
         answering = self.twitch.answering or self.twitch.reopening(t)
         moving = ((self.drift.moving(answering) or again)
@@ -715,86 +758,74 @@ class Policy:
             self.events.append((t, "dorsal touch", "back off"))
             self._shift_next(p.dorsal_shift_m * self._finger_sign(), 0.0)
             self._failed(t)
-        elif self._touched(n, self.t_phase):
-            self._touches.append(self.felt_position(pr))
-            if self._taps < p.explore_taps:
-                self._tap(t, pr)
+        elif self._touched(n, self.t_phase) or n.done:
+            # a touch stops the approach (or it ended): feel for the object with the fingers
+            if not n.done:
+                self._touches.append(self.felt_position(pr))
+                self._stop_here(pr)
+            if p.explore_taps > 0:
+                self._tap(t)
             else:
-                self._stop_here(pr, back=0.0 if n.felt else 0.005)
                 self._begin_close(t)
-        elif n.done and p.explore_sweeps > 0:
-            self._sweeps = 0
-            self._sweep_home = self._target.copy()
-            self._sweep(t)
-        elif n.done:
-            self._begin_close(t)
 
-    def _sweep(self, t: float) -> None:
-        """Lateral motion at the end of an approach that touched nothing: the open hand moves
-        toward the thumb's side by ``sweep_m``, so that the fingers' palmar face meets an object
-        between them, and back."""
-        p = self.p
-        self._sweeps += 1
-        self._sweep_out = True
-        self._sweep_t = t
-        self._move(t, self._sweep_home - self._finger_sign() * p.sweep_m * self._n,
-                   p.approach_speed_m_s * 2.0)
-        self._enter(Phase.SWEEP, t)
+    def _finger_reach_m(self) -> float:
+        """How far the open hand moves sideways, toward the thumb's side, for its fingers'
+        palmar face to meet an object that sits where a good grasp has it (against the thumb
+        pad): the distance the fingers close onto the object (``travel_hold_m``, known from
+        practice) plus ``tap_push_m``."""
+        return self.p.travel_hold_m + self.p.tap_push_m
 
-    def _on_sweep(self, n: Notice, pr: Proprioception) -> None:
-        t, p = n.t, self.p
-        if self._sweep_out and self._touched(n, self._sweep_t):
-            # touched the object with the fingers: it is in the hand's reach; back to the
-            # middle and close there
-            self._touches.append(self.felt_position(pr))
-            self.events.append((t, "swept", "touch"))
-            self._sweep_out = False
-            self._sweeps = p.explore_sweeps
-            self._move(t, self._sweep_home, p.approach_speed_m_s * 2.0)
-        elif n.done and self._sweep_out:
-            self._sweep_out = False
-            self._move(t, self._sweep_home, p.approach_speed_m_s * 2.0)
-        elif n.done and self._sweeps < p.explore_sweeps:
-            self._sweep(t)
-        elif n.done:
-            self._begin_close(t)
-
-    def _tap(self, t: float, pr: Proprioception) -> None:
-        """Haptic exploration: back off a little (sideways by the sweep) and touch again."""
-        p = self.p
+    def _tap(self, t: float) -> None:
+        """Haptic exploration (serial touching, van Polanen et al. 2014; lateral motion,
+        Lederman & Klatzky 1987): from where the approach stopped (the tap's home) the open
+        hand moves sideways toward the thumb's side until a touch is felt, or by the finger
+        reach — the fingers' palmar face meets an object between fingers and thumb — and back;
+        ``explore_taps`` times, then it closes at home."""
         self._taps += 1
-        self._stop_here(pr)
-        side = p.tap_spread_m * (1 if self._taps % 2 else -1) * ((self._taps + 1) // 2 % 3)
-        self._move(t, self._target - p.tap_back_m * self._a + side * self._n,
-                   p.approach_speed_m_s * 2.0)
-        self._tap_back = False
+        if self._taps == 1:
+            self._tap_home = self._target.copy()
+            self._approach_touched = len(self._touches)
+        self._tap_out = True
+        self._t_touch = t
+        self._reach_end = -1.0
+        self._move(t, self._tap_home - self._finger_sign() * self._finger_reach_m() * self._n,
+                   self.p.explore_speed_m_s)
         self._enter(Phase.PROBE, t)
 
     def _on_probe(self, n: Notice, pr: Proprioception) -> None:
         t, p = n.t, self.p
-        if n.done and not self._tap_back:
-            if not n.felt:
-                # off the object (the vibration, if any, stopped): touch again where the
-                # touches so far say it is
-                self._tap_back = True
-                self._t_touch = t
-                goal = np.mean(self._touches, axis=0)
-                goal = self._target + np.dot(goal - self._target, self._a) * self._a
-                self._move(t, goal + p.tap_push_m * self._a, p.approach_speed_m_s)
-        elif self._tap_back and self._touched(n, self._t_touch):
-            self._touches.append(self.felt_position(pr))
-            if self._taps < p.explore_taps:
-                self._tap(t, pr)
-            else:
+        felt_now = n.felt and n.tp.onset_t > self._t_touch      # a new vibration
+        touched = felt_now or self.cues.push_t > self._t_touch
+        if self._tap_out and n.done and self._reach_end < 0:
+            self._reach_end = t         # at the end of the reach: feel for a reaction time
+        waited = self._reach_end >= 0 and t - self._reach_end >= self._reaction
+        if self._tap_out and (touched or waited):
+            # the fingers felt the object (or nothing, all the reach): back to the tap's home
+            if touched:
+                self._touches.append(self.felt_position(pr))
                 self._stop_here(pr)
-                self._begin_close(t)
-        elif self._tap_back and n.done:
-            # not felt this time: the object is there all the same, as far as one knows
+            self._tap_out = False
+            self._move(t, self._tap_home, p.explore_speed_m_s)
+            if (not touched and self._taps == 1 and self.trusts_cue
+                    and not self.hand.between_after_silent_tap() > p.criterion):
+                # the first tap's whole finger reach and no vibration, from a tactor trusted:
+                # nothing lies between fingers and thumb here. If a touch stopped the
+                # approach, what it touched is beyond the thumb and the next attempt goes that
+                # way; else the next search position
+                self.events.append((t, "tap", "nothing between"))
+                if self._approach_touched:
+                    self._shift_next(-p.dorsal_shift_m * self._finger_sign(), 0.0, relative=True)
+                self._failed(t)
+        elif not self._tap_out and n.done:
+            # the person's number of taps, felt or not (a silent brush is no evidence to a
+            # person whose tactor never vibrated), then close
             if self._taps < p.explore_taps:
-                self._tap(t, pr)
+                self._tap(t)
             else:
-                self._begin_close(t)
+                self._begin_close(t)      # at home: where the approach stopped (or its end)
         elif t - self.t_phase > p.touch_wait_s:
+            self._seg = None
+            self._target = self._tap_home.copy()
             self._begin_close(t)
 
     def _closure_verdict(self, n: Notice) -> str:
@@ -834,7 +865,7 @@ class Policy:
         # a vibration felt but its side not yet told, or one expected (the cue learned) and not
         # yet felt: wait for it, a reaction time and the side's integration
         wait = p.close_hold_s
-        if (n.felt and not n.side) or (not n.felt and self.cue_trust > 0.5):
+        if (n.felt and not n.side) or (not n.felt and self.cue_trust > p.cue_expect_trust):
             wait += self._reaction + p.side_wait_s
         if self._stall_t >= 0 and t - self._stall_t >= wait:
             verdict = self._closure_verdict(n)
@@ -848,17 +879,18 @@ class Policy:
                 # felt where the object touches the fingers: adjust and grasp again without
                 # letting go of the place (half the offset when going shallower: a deep grasp
                 # still holds)
-                sgn = 1.0 if verdict == "deeper" else -0.5
-                d = sgn * max(0.01, abs(x_hat - k.x_good) * k.finger_length_m)
-                self._opening_until = t + 0.5 * p.open_time_s
-                self._move(t + 0.2, self._target + d * self._a, p.approach_speed_m_s)
+                sgn = 1.0 if verdict == "deeper" else -p.location_hedge
+                d = sgn * max(p.adjust_min_m, abs(x_hat - k.x_good) * k.finger_length_m)
+                self._opening_until = t + p.adjust_open_frac * p.open_time_s
+                self._move(t + p.adjust_delay_s, self._target + d * self._a,
+                           p.approach_speed_m_s)
                 self._enter(Phase.ADJUST, t)
             elif verdict == "outside":
                 self._shift_next(p.dorsal_shift_m * self._finger_sign(), 0.0, relative=True)
                 self._open_then_fail(t)
             else:
                 self._open_then_fail(t)
-        elif (t - self.t_phase > p.close_give_up_s and self._travel < 0.005 and not self._held
+        elif (t - self.t_phase > p.close_give_up_s and self._travel < p.moved_m and not self._held
               and self.rezeros == 0):
             # closing a long time and the fingers never moved: the hand does not obey
             self.events.append((t, "re-zero", "CLOSE: does not close"))
@@ -899,9 +931,8 @@ class Policy:
     def _location_sd(self, x_hat: float) -> float:
         """SD (m along the approach) of a felt location x̂: the intensity's Weber noise through
         x = 1 − (I/A)², |dx/dlnI| = 2(1 − x)."""
-        jnd = getattr(self.cues.p, "jnd_intensity_db", 3.0)
-        w = jnd / 20.0 * math.log(10.0)
-        return max(0.002, 2.0 * (1.0 - x_hat) * w * self.k.finger_length_m)
+        w = self.cues.p.jnd_intensity_db / 20.0 * math.log(10.0)
+        return max(self.p.location_sd_min_m, 2.0 * (1.0 - x_hat) * w * self.k.finger_length_m)
 
     def _on_adjust(self, n: Notice, pr: Proprioception) -> None:
         self._opening(n.t)
@@ -924,7 +955,7 @@ class Policy:
             # the vibration stopped, or nothing has vibrated 0.3 s into the carry: as much as
             # the cue is trusted, evidence of an empty hand
             news = tp.offset_t > self._offset_seen
-            if news or (not self._silent_noted and t - self._carry_t0 > 0.3):
+            if news or (not self._silent_noted and t - self._carry_t0 > self.p.carry_settle_s):
                 self._offset_seen = max(self._offset_seen, tp.offset_t)
                 self._silent_noted = True
                 if self.trusts_cue and not self.hand.vibration_lost() > self.p.criterion:
@@ -936,12 +967,12 @@ class Policy:
             self._load_ref = [fz, fz, t]
             return False
         slow, fast, t0 = self._load_ref
-        slow += 0.02 * (fz - slow)         # ~0.5 s: the load one is used to
-        fast += 0.2 * (fz - fast)          # ~50 ms: what is felt now
+        slow += self.p.period_s / self.p.load_slow_s * (fz - slow)   # the load one is used to
+        fast += self.p.period_s / self.p.load_fast_s * (fz - fast)   # what is felt now
         self._load_ref = [slow, fast, t0]
         # the hand got suddenly lighter (the 100 g object weighs 1 N; wrist_force_n is the
         # hand's pull on the arm, −z down) by more than the participant notices
-        return (t - t0 > 0.3
+        return (t - t0 > self.p.carry_settle_s
                 and fast - slow > self.p.drop_load_factor * self.cues.p.wrist_force_threshold_n)
 
     def _after_drop(self, t: float) -> None:
@@ -962,10 +993,11 @@ class Policy:
             # lost grasp says which way to move along the fingers; without one the participant
             # tries the next position of the search pattern
             x = self._lost_x_hat
-            if math.isfinite(x) and abs(x - k.x_good) > 0.1:
-                self._shift_next(0.0, 0.5 * (x - k.x_good) * k.finger_length_m, relative=True)
+            if math.isfinite(x) and abs(x - k.x_good) > p.lost_x_min:
+                self._shift_next(0.0, p.location_hedge * (x - k.x_good) * k.finger_length_m,
+                                 relative=True)
             self.n_search += 1
-        self._move(t, self._target + np.array([0.0, 0.0, 0.02]), p.approach_speed_m_s * 2.0)
+        self._move(t, self._target + np.array([0.0, 0.0, p.drop_raise_m]), p.explore_speed_m_s)
         self._enter(Phase.BACKOFF, t)
 
     def _on_carry(self, n: Notice, pr: Proprioception) -> None:
@@ -987,7 +1019,7 @@ class Policy:
             self._rim_tries = 0
             self._rim_lift = False
             self._place_goal = self.place_belief.copy()
-            self._move(t, self.place_belief + np.array([0.0, 0.0, p.lift_m + 0.01]),
+            self._move(t, self.place_belief + np.array([0.0, 0.0, p.lift_m + p.place_margin_m]),
                        p.transport_speed_m_s)
             self._enter(Phase.TRANSPORT, t)
         elif n.done and self._rim_lift:
@@ -996,31 +1028,42 @@ class Policy:
             g[2] = self._target[2]
             self._move(t, g, p.approach_speed_m_s)
         elif n.done:
-            goal = self._place_goal - np.array([0.0, 0.0, 0.01])
+            goal = self._place_goal - np.array([0.0, 0.0, p.place_margin_m])
             tp = n.tp
             if n.felt and n.side == 1 and math.isfinite(tp.x_hat):
                 # the felt contact location says where the object sits along the fingers
                 # (hedged: half the felt offset, the estimate is noisy)
-                goal = goal + 0.5 * (k.x_good - tp.x_hat) * k.finger_length_m * self._a
+                goal = goal + p.location_hedge * (k.x_good - tp.x_hat) * k.finger_length_m * self._a
             self._move(t, goal, p.approach_speed_m_s)
             self._enter(Phase.LOWER, t)
 
     def _on_lower(self, n: Notice, pr: Proprioception) -> None:
-        t, p = n.t, self.p
+        t, p, k = n.t, self.p, self.k
         if self._lost(n, pr):
             self.events.append((t, "drop felt", self.phase.name))
             self._held = False
             self._after_drop(t)
-        elif self.cues.push_t > self.t_phase or n.done or t - self.t_phase > p.touch_wait_s:
+        elif self.cues.push_t > self.t_phase or n.done:
+            # the lowering ends on a touch, or at its planned end (below the believed set-down)
             high = self.felt_position(pr)[2] - self.place_belief[2]
-            if high > p.rim_high_m and self._rim_tries < len(_RIM_PATTERN):
-                # stopped well above the bin's floor: on the rim; lift a little, feel around
-                dx, dy = _RIM_PATTERN[self._rim_tries]
+            if high > p.rim_high_m and self._rim_tries < len(_RIM_STEPS):
+                # stopped well above the bin's floor: the object stands on the rim, off the
+                # opening by more than the clearance (inner half-width less the object's
+                # radius) in a direction not known: lift a little and try positions a
+                # clearance's width apart (so that together they cover the plane)
+                here = self.felt_position(pr)
+                if self._rim_tries == 0:
+                    self._rim_centre = here.copy()     # where it first stood on the rim
+                d = self._bin_shift[:2]
+                u = d / np.hypot(*d) if np.hypot(*d) > _TINY_M else self._a[:2]
+                v = np.array([-u[1], u[0]])
+                step = 2.0 * (k.bin_half_width_m - 0.5 * k.object_diameter_m)
+                i, j = _RIM_STEPS[self._rim_tries]
                 self.events.append((t, "on the rim", f"{high * 100:.1f} cm high"))
                 self._rim_tries += 1
-                self._place_goal = self.place_belief + np.array([dx, dy, 0.0])
-                self._move(t, self.felt_position(pr) + np.array([0.0, 0.0, p.rim_high_m]),
-                           p.approach_speed_m_s)
+                goal = self._rim_centre[:2] + step * (i * u + j * v)
+                self._place_goal = np.array([goal[0], goal[1], self.place_belief[2]])
+                self._move(t, here + np.array([0.0, 0.0, p.rim_high_m]), p.approach_speed_m_s)
                 self._enter(Phase.TRANSPORT, t)
                 self._rim_lift = True
                 self._load_ref = None
@@ -1033,7 +1076,7 @@ class Policy:
                     self.lesson = Lesson(d, sd)
                 self._release_pos = self.felt_position(pr)
                 self._release_p = self.hand.p_hold
-                self._target = self.felt_position(pr) + np.array([0.0, 0.0, 0.003])
+                self._target = self.felt_position(pr) + np.array([0.0, 0.0, p.release_raise_m])
                 self._seg = None
                 self._enter(Phase.OPEN, t)
 
@@ -1055,7 +1098,7 @@ class Policy:
             # the experimenter did not end the trial: the object is not in the end bin. Either
             # it was carried and let go beside the bin, or the carry was empty and it is still
             # where it was: search the likelier place (the belief in the hand at the set-down)
-            p_carried = getattr(self, "_release_p", 0.5)
+            p_carried = self._release_p
             self.where.set({"released": (self._release_pos, p_carried),
                             "start": (self.first_aim, 1.0 - p_carried)})
             site = self.where.best
@@ -1077,12 +1120,12 @@ class Policy:
                 self._rezero_leg = 2          # arrived: rest (the controller takes the last 1 s)
                 self._rest_from = t
         elif (t - self._rest_from >= p.rezero_rest_s
-              and t - self.t_phase >= p.rezero_travel_s - 0.5):
+              and t - self.t_phase >= p.rezero_travel_s - p.rezero_settle_s):
             self._rezero_now = True
             self.rezeros += 1
             self._go_to_site(self._site)
             self._start_attempt(t)
-            self._opening_until = t + 0.2 + p.open_time_s   # (after the re-zero's tick)
+            self._opening_until = t + p.rezero_open_delay_s + p.open_time_s
 
     _HANDLERS = {
         Phase.START: _on_start, Phase.REACH: _on_reach, Phase.APPROACH: _on_approach,
@@ -1090,5 +1133,4 @@ class Policy:
         Phase.BACKOFF: _on_backoff, Phase.LIFT: _on_carry, Phase.TRANSPORT: _on_carry,
         Phase.LOWER: _on_lower, Phase.OPEN: _on_open, Phase.RETRACT: _on_retract,
         Phase.WAIT: _on_wait, Phase.REZERO: _on_rezero, Phase.DONE: _on_done,
-        Phase.SWEEP: _on_sweep,
     }
