@@ -92,12 +92,12 @@ def test_a_simulated_participant_closes_the_hand_on_the_cylinder_over_lsl(make_c
     cfg, cfg_path = make_config(calibration=participant_calibration(base, condition="tactile"),
                                 runtime={"auto_trial": True})
     truth, rec = tmp_path / "truth.npz", tmp_path / "run.h5"
-    # 16 s of the bench (was 8 s): since issue 19 the participant explores by touch (taps,
-    # sweeps) before closing
+    # 28 s of the bench: the participant explores by touch before closing (this one, the
+    # frozen model of issue 19, taps for ≈ 13 s and closes at ≈ 19 s in the same trial offline)
     run = spawn("-m", "myotact", "run", "--config", str(cfg_path), "--condition", "tactile",
-                "--duration", "19", "--record", str(rec))
+                "--duration", "31", "--record", str(rec))
     bench = spawn("-m", "myotact", "serve-bench", "--config", str(cfg_path), "--script",
-                  "participant", "--condition", "tactile", "--duration", "16", "--truth",
+                  "participant", "--condition", "tactile", "--duration", "28", "--truth",
                   str(truth))
     finish(bench, 90)
     finish(run, 90)
