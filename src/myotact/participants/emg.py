@@ -21,9 +21,9 @@ Model (per channel, sample rate 1 kHz, causal, chunkable, seeded):
 The block call ``synthesise(intent_flexor, intent_extensor, n)`` returns an (n, 2) float array of
 amplifier output volts. Calling it in chunks gives exactly what it gives in one call with the
 same intents per chunk (all state — filters, activations, drift — is carried). The per-sample
-arithmetic of a block (activation, amplitude, crosstalk, gain, floor) is one compiled call
-(:func:`_samples`, numba); the noise is shaped by scipy 2000 samples at a time and the drift
-advanced by numpy between calls.
+arithmetic of a block (activation, amplitude, crosstalk, gain, floor, the drift's steps) is
+one compiled call (:func:`_block`, numba); the noise is shaped by scipy 2000 samples at a time,
+the drift's deviates drawn in bulk from its own generator.
 """
 from __future__ import annotations
 

@@ -4,7 +4,7 @@ Between two decisions of the participant (every ``policy.period_s``, 10 ms by de
 the trial loop needs Python: per tick, the bench's sensor model (:func:`myotact.bench.fast.volts`),
 the controller's tick (:class:`~myotact.control.fast.FastController`), the motor rules
 (:func:`myotact.bench.fast.motor`), MuJoCo's own ``mj_step`` (called from compiled code through
-the wheel's shared library, :data:`myotact.bench.fast.MJ_STEP`), the recording of every signal
+the wheel's shared library, :func:`myotact.bench.fast.call_step`), the recording of every signal
 and the :class:`~myotact.study.scoring.TrialScorer`'s update. :func:`run_ticks` runs them for up
 to ``n`` ticks and stops early at the experimenter's button (success). The participant's
 perception and decision, the wrist target and the sEMG synthesis stay in Python, once per period.
@@ -31,7 +31,7 @@ from myotact.control import fast as _cf
 from myotact.signals import TICK_S
 from myotact.study.scoring import SCORE_LIFTED, SCORE_NEAR, SCORE_PLACED, TrialScorer
 
-__all__ = ["AVAILABLE", "MJ_STEP", "REC_FIELDS", "CompiledTicks", "SensorTap", "run_ticks",
+__all__ = ["AVAILABLE", "REC_FIELDS", "CompiledTicks", "SensorTap", "run_ticks",
            "scorer_arrays", "scorer_result", "tactor_window"]
 
 #: the per-tick float records, rows of one (len(REC_FIELDS), n) array, in this order
@@ -42,10 +42,8 @@ REC_FIELDS = ("emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close",
 #: the motor command's offset in the bench's kernel state (``Bench._K``)
 MOTOR_K = _bf.MOTOR
 
-#: the address of MuJoCo's ``mj_step`` for :func:`run_ticks` (None without the shared library)
-MJ_STEP = _bf.MJ_STEP_ADDRESS
 #: True when MuJoCo's shared library was found (otherwise the trial loop runs in Python)
-AVAILABLE = MJ_STEP is not None
+AVAILABLE = _bf.MJ_STEP_ADDRESS is not None
 
 # scoring geometry (G) offsets: every sum the reference forms, formed once here the same way
 (_SX, _SY, _SHX, _SHY, _LIFT_Z, _TABLE_LIFT, _EX, _EY, _NEAR_R, _EHX, _EHY, _EFLOOR, _FTOL,
@@ -214,16 +212,16 @@ def _score(t, x, y, z, w, qx, qy, qz, hand_open, G, S, RN, RO):
 
 
 @njit(cache=True, nogil=True)
-def run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn, K, J, F, I, ctrl, act,
-              qpos, rec, side, fast, slow, rows, i_opos, i_p, strip, G, S, RN, RO):
+def run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn, K, J, F, I, ctrl,
+              act, qpos, rec, side, fast, slow, rows, i_opos, i_p, strip, G, S, RN, RO):
     """Ticks ``k`` … ``k + n − 1`` of a trial (sEMG ``emg[i]`` in tick ``k + i``; the bench's
     noise from index ``kn``; ``t`` the physics clock, advanced by ``dt`` per step): read, control,
     motor, ``mj_step``, record, score. Returns ``(k, kn, t, status)`` after the last tick run:
     status 1 at a success (the loop stops in its tick; once placed, later calls run on), −1 for a
     zero object quaternion, else 0.
-    The caller keeps ``kn + n`` within the noise block. ``step`` is :data:`MJ_STEP`, the address of
-    ``mj_step`` (an argument, not a global, so that numba can cache this function's machine
-    code)."""
+    The caller keeps ``kn + n`` within the noise block. ``step`` is
+    :data:`myotact.bench.fast.MJ_STEP_ADDRESS`, the address of ``mj_step`` (an argument, not a
+    global, so that numba can cache this function's machine code)."""
     nsd = sd.shape[0]
     placed = S[_SUCC] != 0.0
     for i in range(n):
@@ -324,8 +322,8 @@ class CompiledTicks:
         i = 0
         while i < n:
             noise, kn, m = b._noise_span(n - i)
-            k1, kn, t1, status = run_ticks(MJ_STEP, k, m, block[i:i + m], d.time, self.dt,
-                                           *self.args, noise, kn, *self.state)
+            k1, kn, t1, status = run_ticks(_bf.MJ_STEP_ADDRESS, k, m, block[i:i + m], d.time,
+                                           self.dt, *self.args, noise, kn, *self.state)
             b._k = kn
             b._motor = float(b._K[MOTOR_K])
             i += k1 - k

@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from myotact.bench.bench import BenchProprioception
 from myotact.control import CalibrationError, EnvelopeFilter, TactorSynth, calibrate
 from myotact.control.fast import FastController
 from myotact.devices.bench import BenchDevice
@@ -83,28 +82,11 @@ def task_knowledge(bench):
     return TaskKnowledge.from_geometry(bench.geometry)
 
 
-def _get(obj, *names, default=None):
-    for n in names:
-        if isinstance(obj, dict):
-            if n in obj:
-                return obj[n]
-        elif hasattr(obj, n):
-            return getattr(obj, n)
-    return default
-
-
-def _proprio(raw, t: float):
-    """The bench's proprioception → the participant's :class:`Proprioception`."""
-    if type(raw) is BenchProprioception:
-        return Proprioception(t, raw.wrist_pos, raw.wrist_force_n, raw.finger_speed_m_s,
-                              bool(raw.stalled), bool(raw.object_fell))
-    pos = np.asarray(_get(raw, "wrist_pos", "wrist_pos_m"), float)
-    force = np.asarray(_get(raw, "wrist_force_n", "wrist_force", "resistance_n",
-                            default=np.zeros(3)), float)
-    speed = float(_get(raw, "finger_speed_m_s", "motor_sound", "finger_speed", default=0.0))
-    stall = bool(_get(raw, "stalled", "stall", default=False))
-    fell = bool(_get(raw, "object_fell", default=False))
-    return Proprioception(t, pos, force, speed, stall, fell)
+def _proprio(raw, t: float) -> Proprioception:
+    """The bench's :class:`~myotact.bench.bench.BenchProprioception` → the participant's
+    :class:`Proprioception` (what a person senses of their arm and hand)."""
+    return Proprioception(t, raw.wrist_pos, raw.wrist_force_n, raw.finger_speed_m_s,
+                          bool(raw.stalled), bool(raw.object_fell))
 
 
 def calibrate_participant(participant, config, window_s: float | None = None,
