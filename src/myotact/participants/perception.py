@@ -196,7 +196,8 @@ class CuePerception:
         self._push_raw = False
         self._stall_missed = False
         self._push_thr = params.wrist_force_threshold_n
-        self._f_base = None          # the load one is used to (hand weight): adapts in ~1 s
+        self._f_base = None          # the load one is used to (hand weight, [x, y, z] N):
+        #                              adapts in ~1 s
 
     def update(self, t: float, stalled: bool, wrist_force_n: np.ndarray) -> None:
         p = self.p
@@ -208,17 +209,23 @@ class CuePerception:
         elif not stalled and self._stall_raw:
             self._stall_raw = False
             self._delay.append((t + p.stall_delay_s, ("stall", False)))
-        wf = np.asarray(wrist_force_n, float)
-        if self._f_base is None:
-            self._f_base = wf.copy()
-        dev = wf - self._f_base
+        # the three components as Python floats: the same IEEE operations as numpy's
+        # element-wise ones, without a small array per operation
+        w0, w1, w2 = (wrist_force_n.tolist() if type(wrist_force_n) is np.ndarray
+                      else np.asarray(wrist_force_n, float).tolist())
+        fb = self._f_base
+        if fb is None:
+            fb = self._f_base = [w0, w1, w2]
+        d0, d1, d2 = w0 - fb[0], w1 - fb[1], w2 - fb[2]
         # a person feels a change of load, not the steady weight of the hand
-        self._f_base += 0.01 * dev if not self._push_raw else 0.002 * dev
-        wrist_force_n = dev
-        f = float(np.linalg.norm(dev))
+        g = 0.01 if not self._push_raw else 0.002
+        fb[0] += g * d0
+        fb[1] += g * d1
+        fb[2] += g * d2
+        f = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         if not self._push_raw and f > self._push_thr:
             self._push_raw = True
-            direction = wrist_force_n / max(f, 1e-9)
+            direction = np.array([d0, d1, d2]) / max(f, 1e-9)
             self._delay.append((t + p.wrist_delay_s, ("push", direction)))
         elif self._push_raw and f < 0.5 * self._push_thr:
             self._push_raw = False

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -293,9 +294,8 @@ class TrialRngs:
         return cls(*rng.spawn(4))
 
 
-@dataclass(frozen=True, slots=True)
-class Notice:
-    """What was noticed in one period."""
+class Notice(NamedTuple):
+    """What was noticed in one period (a named tuple: one is made every period)."""
 
     t: float
     dt: float
@@ -345,6 +345,8 @@ _IDLE_PHASES = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.BACKOF
                           Phase.TRANSPORT, Phase.LOWER, Phase.WAIT, Phase.PROBE,
                           Phase.SWEEP))
 _AT_REST_OPEN = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.WAIT))
+#: phases in which an opening of the hand is kept up (after a failed or adjusted grasp, at the end)
+_OPENING_PHASES = frozenset((Phase.BACKOFF, Phase.ADJUST, Phase.DONE))
 
 
 class Policy:
@@ -527,7 +529,11 @@ class Policy:
             return True
         p0, p1, t0, dur = self._seg
         s = (t - t0) / dur
-        self._target = p0 + (p1 - p0) * min_jerk(s)
+        m = min_jerk(s)
+        # p0 + (p1 − p0)·m per component, in Python floats (the same IEEE operations)
+        a0, a1, a2 = p0.tolist()
+        b0, b1, b2 = p1.tolist()
+        self._target = np.array([a0 + (b0 - a0) * m, a1 + (b1 - a1) * m, a2 + (b2 - a2) * m])
         if s >= 1.0:
             self._seg = None
             return True
@@ -657,10 +663,10 @@ class Policy:
         self._last_t = t
         # the motor's sound stops while flexing: a stall, or the over-grasp reflex easing it off
         # (only once the fingers have moved, and for ``quiet_s``: a brief pause is not a stall)
-        quiet = pr.stalled or (self.phase == Phase.CLOSE
-                              and abs(pr.finger_speed_m_s) < self.p.motor_quiet_m_s)
+        closing = self.phase == Phase.CLOSE
+        quiet = pr.stalled or (closing and abs(pr.finger_speed_m_s) < self.p.motor_quiet_m_s)
         self._quiet = self._quiet + dt if quiet else 0.0
-        stopped = ((self.phase != Phase.CLOSE or self._travel > self.p.moved_m)
+        stopped = ((not closing or self._travel > self.p.moved_m)
                    and self._quiet >= self.p.quiet_s)
         self.cues.update(t, stopped, pr.wrist_force_n)
         done = self._seg_update(t)
@@ -685,19 +691,20 @@ class Policy:
         touched_t = max(self.cues.push_t, tp.onset_t if tp is not None else -1.0)
         reopen, answered, again = self.twitch.update(
             t, open_phase, open_idle, speed, self.effort.opening_heard, self.effort.open_for,
-            self.events, ph.name, touched_t)
+            self.events, ph, touched_t)
         if answered:
             self.drift.unintended_m = 0.0
-        opening = ((ph in (Phase.BACKOFF, Phase.ADJUST, Phase.DONE) and self._opening_until > t)
-                   or reopen or ph == Phase.OPEN)
+        keeps_opening = ph in _OPENING_PHASES
+        in_open, closing = ph == Phase.OPEN, ph == Phase.CLOSE
+        opening = (keeps_opening and self._opening_until > t) or reopen or in_open
         silent = not pr.stalled and abs(speed) < p.still_m_s
-        silent_closing = (ph == Phase.CLOSE and self._stall_t < 0 and silent and not n.felt
+        silent_closing = (closing and self._stall_t < 0 and silent and not n.felt
                           and (self._travel < p.moved_m or self._stopped_short))
         keep, (stuck_open, stuck_close) = self.effort.update(
-            n.dt, opening, ph == Phase.CLOSE, silent_closing, self._travel, speed)
-        if keep and ph in (Phase.BACKOFF, Phase.ADJUST, Phase.DONE):
+            n.dt, opening, closing, silent_closing, self._travel, speed)
+        if keep and keeps_opening:
             self._opening_until = max(self._opening_until, t + _KEEP_PERIODS * p.period_s)
-        stuck = ((stuck_open and ph != Phase.OPEN) or stuck_close) and self.rezeros == 0
+        stuck = ((stuck_open and not in_open) or stuck_close) and self.rezeros == 0
         answering = self.twitch.answering or self.twitch.reopening(t)
         moving = ((self.drift.moving(answering) or again)
                   and self.rezeros < p.max_rezeros)
