@@ -520,7 +520,9 @@ class Policy:
         if self.p.motor_endpoint_cv > 0 and d > 0:
             goal = goal + self.rngs.motor.normal(0.0, self.p.motor_endpoint_cv * d, 3)
         dur = max(self.p.min_move_s, _MIN_JERK_PEAK * d / max(speed, _SLOW_M_S))
-        self._seg = (start, goal, t, dur)
+        # the endpoints as Python floats: the target per period in the same IEEE operations as
+        # numpy's element-wise ones, without a small array per operation
+        self._seg = (start.tolist(), goal.tolist(), t, dur)
         if quat is not None:
             self._quat = np.asarray(quat, float)
 
@@ -530,9 +532,8 @@ class Policy:
         p0, p1, t0, dur = self._seg
         s = (t - t0) / dur
         m = min_jerk(s)
-        # p0 + (p1 − p0)·m per component, in Python floats (the same IEEE operations)
-        a0, a1, a2 = p0.tolist()
-        b0, b1, b2 = p1.tolist()
+        a0, a1, a2 = p0
+        b0, b1, b2 = p1
         self._target = np.array([a0 + (b0 - a0) * m, a1 + (b1 - a1) * m, a2 + (b2 - a2) * m])
         if s >= 1.0:
             self._seg = None
