@@ -141,6 +141,7 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
     participant.begin_trial(know, rng, trial_index, carrier_hz=cfg.feedback.carrier_hz,
                             vision=vision)
     device = BenchDevice(bench, None)
+    policy = participant.policy            # this trial's
 
     period = max(1, int(round(participant.params.policy.period_s / TICK_S)))
     n_max = int(round(limit_s / TICK_S))
@@ -179,7 +180,7 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
             act = participant.act(pr, a_amp, a_hz, e_lo, e_hi, trial_over=False)
             bench.set_wrist_target(act.wrist_pos, act.wrist_quat)
             gaze_now = act.gaze_on_target
-            phases.append((t, int(participant.policy.phase)))
+            phases.append((t, int(policy.phase)))
             if act.rezero and k >= 2000:
                 env = EnvelopeFilter(cfg).process(np.column_stack(
                     (emg_f[k - 2000:k], emg_x[k - 2000:k])))[1000:]
