@@ -113,3 +113,51 @@ def test_wrist_push_is_delayed_and_thresholded():
     c.update(0.45, False, weight + [3.0, 0.0, 0.0])
     assert c.push and c.push_dir[0] == pytest.approx(1.0, abs=0.02)
     assert c.push_t == pytest.approx(0.45)
+
+
+def _numpy_cues(p, forces, seed):
+    """The wrist-load percept in numpy's element-wise arithmetic (the formulation the per-float
+    code replaced): the load adapts at 0.01 (0.002 while pushed) per period, a push is a change
+    of load above the threshold; returns the (norm, push) sequence and the push directions."""
+    rng = np.random.default_rng(seed)
+    base, raw, thr = None, False, p.wrist_force_threshold_n
+    out, dirs = [], []
+    for wf in forces:
+        wf = np.asarray(wf, float)
+        if base is None:
+            base = wf.copy()
+        dev = wf - base
+        base += 0.01 * dev if not raw else 0.002 * dev
+        f = float(np.linalg.norm(dev))
+        if not raw and f > thr:
+            raw = True
+            dirs.append(dev / max(f, 1e-9))
+        elif raw and f < 0.5 * thr:
+            raw = False
+            thr = max(0.3, p.wrist_force_threshold_n + rng.normal(0.0, p.wrist_force_noise_n))
+        out.append((f, raw))
+    return out, dirs, base
+
+
+def test_wrist_load_arithmetic_matches_numpy_formulation_exactly():
+    """The cue perception runs in Python floats per component; it gives the numpy
+    formulation's adapted load and push directions to the bit (a simulated study's trials
+    depend on it)."""
+    p = PerceptionParams(wrist_force_threshold_n=1.0, wrist_delay_s=0.0)
+    rng = np.random.default_rng(3)
+    # a hand's weight with noise; every other 0.5 s a push of a few newtons in a random direction
+    push = rng.normal(0.0, 2.0, (30, 3)) * (np.arange(30) % 2 == 1)[:, None]
+    forces = (np.array([0.1, -0.2, -4.0]) + rng.normal(0.0, 0.05, (1500, 3))
+              + np.repeat(push, 50, axis=0))
+    c = CuePerception(p, np.random.default_rng(9))
+    ref, ref_dirs, ref_base = _numpy_cues(p, forces, 9)
+    dirs = []
+    for i, wf in enumerate(forces):
+        was = c.push
+        c.update(0.01 * i, False, wf)
+        if c.push and not was:
+            dirs.append(c.push_dir)
+    assert len(dirs) == len(ref_dirs) > 3
+    for a, b in zip(dirs, ref_dirs):
+        assert np.array_equal(a, b)
+    assert np.array_equal(np.asarray(c._f_base), ref_base)
