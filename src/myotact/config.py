@@ -325,6 +325,11 @@ class ParticipantsConfig:
     drift_max_sd: float = key(2.0, "1", "the log drift rate's draw is truncated at ± this many σ "
                               "(no participant drifts far outside the published range)",
                               lo=0.0, hi=10.0)
+    mvc_person_var_frac: float = key(0.85, "1", "share of the log MVC amplitude's variance that "
+                                     "is the person's (skin, fat), common to both electrodes",
+                                     lo=0.0, hi=1.0)
+    mvc_site_var_frac: float = key(0.15, "1", "share that is each electrode site's own (the two "
+                                   "shares sum to 1)", lo=0.0, hi=1.0)
     # vibrotactile perception (myotact.participants.perception)
     threshold_db_mean: float = key(-30.0, "dB", "detection threshold, dB re 0.5 A",
                                    lo=-80.0, hi=20.0)
@@ -359,11 +364,50 @@ class ParticipantsConfig:
                                lo=0.0, lo_open=True, hi=100.0)
     wrist_force_sd_n: float = key(0.5, "N", "between-subject and trial-to-trial SD of that "
                                   "threshold", lo=0.0, hi=100.0)
+    wrist_force_min_n: float = key(0.3, "N", "floor of the drawn wrist-push threshold",
+                                   lo=0.0, hi=100.0)
+    wrist_delay_s: float = key(0.18, "s", "delay of noticing a push (or its end) at the wrist",
+                               lo=0.0, hi=2.0)
+    push_release_frac: float = key(0.5, "1", "a push has ended once the change of load is below "
+                                   "this fraction of the threshold", lo=0.0, hi=1.0)
+    load_adapt_per_period: float = key(0.01, "1/period", "fraction of the change of load the "
+                                       "felt 'normal' load adapts by per policy period (≈ 1 s "
+                                       "at 10 ms)", lo=0.0, hi=1.0)
+    load_adapt_pushed_per_period: float = key(0.002, "1/period", "the same while a push is "
+                                              "felt", lo=0.0, hi=1.0)
+    stall_delay_jitter: float = key(0.3, "1", "each noticed stall's delay is stall_delay_s × "
+                                    "uniform(1 − this, 1 + this)", lo=0.0, hi=1.0)
+    side_window_s: float = key(0.35, "s", "a vibration is integrated this long before its side "
+                               "(palmar/dorsal) is decided", lo=0.0, hi=5.0)
+    p_side_max: float = key(0.95, "1", "asymptotic p(correct side) of a strong, long cue after "
+                            "training", lo=0.5, hi=1.0)
+    side_full_sl_db: float = key(10.0, "dB", "sensation level from which the side cue is at "
+                                 "full strength (weaker cues tend to chance)", lo=0.1, hi=60.0)
+    side_full_s: float = key(0.3, "s", "cue duration from which the side cue is at full "
+                             "strength", lo=0.001, hi=5.0)
+    pulsing_depth: float = key(0.5, "1", "envelope modulation over the side window above which "
+                               "the vibration is felt as pulsing (palmar)", lo=0.0, hi=1.0)
+    off_hold_s: float = key(0.2, "s", "silence that means the vibration stopped (longer than "
+                            "a pulse gap)", lo=0.0, hi=5.0)
+    sweep_need_sigma_log: float = key(0.3, "1", "per vibration, σ of log of the frequency change "
+                                      "needed to notice the grasp sweep", lo=0.0, hi=3.0)
+    intensity_smoothing: float = key(0.1, "1/period", "weight of the current amplitude in the "
+                                     "felt intensity's running average, per policy period",
+                                     lo=0.0, lo_open=True, hi=1.0)
+    location_reread_s: float = key(0.5, "s", "a held contact's location is re-read from the "
+                                   "intensity this often", lo=0.01, hi=60.0)
+    non_perceiver_threshold_db: float = key(20.0, "dB", "detection threshold of a participant "
+                                            "who cannot feel the tactor (above any drive)",
+                                            lo=-80.0, hi=100.0)
+    reaction_s_min: float = key(0.15, "s", "floor of the drawn reaction time", lo=0.0, hi=3.0)
     # reaching without vision (myotact.participants.policy)
     reach_bias_mean_m: float = key(-0.02, "m", "constant error along the reach (undershoot)",
                                    lo=-0.2, hi=0.2)
     reach_bias_sd_m: float = key(0.015, "m", "between-subject SD of the constant error",
                                  lo=0.0, hi=0.2)
+    reach_bias_lateral_frac: float = key(0.5, "1", "between-subject SD of the sideways constant "
+                                         "error, as a fraction of reach_bias_sd_m", lo=0.0,
+                                         hi=10.0)
     reach_sd_along_frac: float = key(0.07, "1", "variable error along the reach, fraction of "
                                      "the reach distance", lo=0.0, hi=1.0)
     reach_sd_lateral_deg: float = key(2.5, "deg", "variable sideways error of the reach "
@@ -386,6 +430,19 @@ class ParticipantsConfig:
     close_s_mean: float = key(0.6, "1", "normalised closing command S_f the participant aims for",
                               lo=0.0, hi=1.0)
     close_s_sd: float = key(0.15, "1", "between-subject SD of that aim", lo=0.0, hi=1.0)
+    close_s_min: float = key(0.2, "1", "the drawn aim is clipped to close_s_min … close_s_max",
+                             lo=0.0, hi=1.0)
+    close_s_max: float = key(1.0, "1", "upper clip of the drawn aim", lo=0.0, hi=1.2)
+    command_s_max: float = key(1.2, "1", "the largest normalised command a person aims for "
+                               "(what the calibration's upper threshold maps to is 1)",
+                               lo=0.0, lo_open=True, hi=10.0)
+    x_good: float = key(0.75, "1", "the felt contact location (0 base … 1 tip) the person "
+                        "learns as a good grasp in practice", lo=0.0, hi=1.0)
+    over_walls_far_m: float = key(0.08, "m", "a reach longer than this horizontally, starting "
+                                  "low, first lifts the hand over the bin walls", lo=0.0,
+                                  hi=1.0)
+    over_walls_clear_m: float = key(0.08, "m", "… by this much above the higher end (a low start "
+                                    "is below half of it above the goal)", lo=0.0, hi=1.0)
     close_hold_s: float = key(0.15, "s", "keeps squeezing this long after perceiving the stall",
                               lo=0.0, hi=5.0)
     command_cv: float = key(0.15, "1", "signal-dependent noise of the intended activation "
@@ -487,6 +544,20 @@ class ParticipantsConfig:
                                  lo=0.0, hi=100.0)
     look_away_boost_s: float = key(2.0, "s", "… for this long", lo=0.0, hi=60.0)
     # monitors of a hand that does not obey (drift, twitches, unanswered effort)
+    twitch_speed_m_s: float = key(0.02, "m/s", "an open, idle hand heard closing faster than this "
+                                  "is twitching", lo=0.0, hi=1.0)
+    drift_speed_m_s: float = key(0.01, "m/s", "fingers heard moving faster than this without "
+                                 "intent count as misbehaving", lo=0.0, hi=1.0)
+    misbehave_decay: float = key(0.5, "s/s", "the misbehaving time decays by this per second "
+                                 "the hand behaves", lo=0.0, hi=100.0)
+    unintended_decay_m_s: float = key(0.01, "m/s", "the unintended travel decays by this per "
+                                      "second", lo=0.0, hi=1.0)
+    effort_closed_m: float = key(0.02, "m", "an opening is unanswered only if the hand had "
+                                 "closed at least this far", lo=0.0, hi=0.2)
+    opening_heard_m: float = key(0.005, "m", "finger travel heard opening that answers an "
+                                 "opening", lo=0.0, hi=0.2)
+    opening_grace_s: float = key(0.4, "s", "an opening's first this long is not yet "
+                                 "unanswered (the envelope and motor need it)", lo=0.0, hi=10.0)
     misbehave_s: float = key(0.6, "s", "fingers heard moving without intent this long → "
                              "re-zero (assumption)", lo=0.0, hi=60.0)
     unintended_travel_m: float = key(0.04, "m", "finger travel heard without intent (an open "
@@ -613,6 +684,8 @@ class ParticipantsConfig:
     look_away_b: float = key(6.5, "1", "Beta b of the look-away proportion", lo=0.01, hi=100.0)
     glance_mean_s: float = key(0.6, "s", "mean duration of a glance away (0.3–1 s)",
                                lo=0.01, hi=10.0)
+    glance_shape: float = key(4.0, "1", "shape k of the glance duration's gamma distribution "
+                              "(mean glance_mean_s)", lo=0.1, hi=100.0)
     # pacing
     policy_period_s: float = key(0.01, "s", "decision period of the policy (sEMG synthesised "
                                  "in blocks of this length)", lo=0.001, hi=0.1)

@@ -51,7 +51,7 @@ def run_quiet(p, t0, n, at, **kw):
 
 def test_no_condition_in_the_participants_code():
     """SYSTEM.md §5: the participant's code never reads the condition — no identifier or
-    string names it (docstrings aside)."""
+    string names one of the conditions or the word itself (docstrings aside)."""
     for f in ROOT.glob("*.py"):
         tree = ast.parse(f.read_text())
         docs = {id(n.body[0].value) for n in ast.walk(tree)
@@ -69,7 +69,9 @@ def test_no_condition_in_the_participants_code():
                     and id(node) not in docs:
                 words = [node.value]
             for w in words:
-                assert "tactile" not in w.lower() and "condition" not in w.lower(), (f.name, w)
+                low = w.lower().replace("standard_normal", "")   # numpy's N(0, 1) draws
+                for name in ("tactile", "standard", "feedback", "reflex", "condition"):
+                    assert name not in low, (f.name, w)
 
 
 def test_policy_params_come_from_the_config():
@@ -272,3 +274,29 @@ def test_a_tactor_below_threshold_changes_nothing():
             out.append((a.flexor, a.extensor, a.gaze_on_target, *a.wrist_pos))
         return np.array(out, float)
     np.testing.assert_array_equal(actions(0.0), actions(1e-6))
+
+
+def test_perception_defaults_are_the_config_central_values():
+    """``PerceptionParams``' defaults are the ``[participants]`` config's (central values of
+    the drawn ones), and the population takes every shared key from the config."""
+    from myotact.participants.perception import PerceptionParams
+    from myotact.participants.population import _PERCEPTION_KEYS
+    c = Config.default().participants
+    d = PerceptionParams()
+    assert d.threshold_db == c.threshold_db_mean
+    assert d.jnd_intensity_db == 0.5 * (c.jnd_db_lo + c.jnd_db_hi)
+    assert d.weber_frequency == pytest.approx(0.5 * (c.weber_freq_lo + c.weber_freq_hi))
+    assert d.reaction_s == c.reaction_s_mean
+    assert d.learn_r0 == pytest.approx(0.5 * (c.learn_r0_lo + c.learn_r0_hi))
+    assert d.learn_rinf == c.learn_rinf
+    assert d.learn_tau_trials == 0.5 * (c.learn_tau_lo + c.learn_tau_hi)
+    assert (d.p_stall_detect, d.stall_delay_s) == (c.p_stall_detect, c.stall_delay_s)
+    assert (d.wrist_force_threshold_n, d.wrist_force_noise_n) == (c.wrist_force_n,
+                                                                  c.wrist_force_sd_n)
+    for k in _PERCEPTION_KEYS:
+        assert getattr(d, k) == getattr(c, k), k
+    changed = {k: 0.9 * getattr(c, k) for k in _PERCEPTION_KEYS}   # within every range
+    c2 = Config.default().replace(participants=changed)
+    drawn = Population(c2).draw("P01", np.random.default_rng(0)).perception
+    for k, v in changed.items():
+        assert getattr(drawn, k) == v, k

@@ -27,7 +27,7 @@ class TwitchMonitor:
         ``phase``: the participant's phase (an enum member or a name), named in the event;
         ``touched_t``: when a touch was last perceived — a twitch that began within a reaction
         time of it is put down to the touch (a bump answered by the reflex), not to drift."""
-        if open_idle and speed > 0.02 and self.twitch_t < 0:
+        if open_idle and speed > self.p.twitch_speed_m_s and self.twitch_t < 0:
             self.twitch_t = t
         elif not open_idle and self.reopen_until <= t:
             self.twitch_t = -1.0
@@ -64,14 +64,15 @@ class DriftMonitor:
         self.unintended_m = 0.0
 
     def update(self, dt: float, idle: bool, at_rest_open: bool, speed: float) -> None:
-        if idle and abs(speed) > 0.01:
+        p = self.p
+        if idle and abs(speed) > p.drift_speed_m_s:
             self.misbehave_s += dt
         else:
-            self.misbehave_s = max(0.0, self.misbehave_s - 0.5 * dt)
+            self.misbehave_s = max(0.0, self.misbehave_s - p.misbehave_decay * dt)
         if idle and at_rest_open:
             self.unintended_m += abs(speed) * dt
         else:
-            self.unintended_m = max(0.0, self.unintended_m - 0.01 * dt)
+            self.unintended_m = max(0.0, self.unintended_m - p.unintended_decay_m_s * dt)
 
     def moving(self, answering: bool) -> bool:
         return (self.misbehave_s > self.p.misbehave_s
@@ -111,17 +112,18 @@ class EffortMonitor:
             self.open_for = self.opened_m = 0.0
         self.silent_for = self.silent_for + dt if silent_closing else 0.0
         self.effort_f = max(self.effort_f, self._ramp(self.silent_for)) if closing else 0.0
-        unanswered = opening and closed_m >= 0.02 and self.opened_m < 0.005
+        p = self.p
+        grace = p.opening_grace_s
+        unanswered = opening and closed_m >= p.effort_closed_m and self.opened_m < p.opening_heard_m
         if unanswered:
-            self.effort_x = max(self.effort_x, self._ramp(self.open_for - 0.4
-                                                          + self.p.effort_wait_s))
+            self.effort_x = max(self.effort_x, self._ramp(self.open_for - grace + p.effort_wait_s))
         elif not opening:
             self.effort_x = 0.0
         full = self.full_s
-        keep = unanswered and self.open_for < full + 0.4
-        stuck_open = unanswered and self.open_for > full - self.p.effort_wait_s + 0.4
+        keep = unanswered and self.open_for < full + grace
+        stuck_open = unanswered and self.open_for > full - p.effort_wait_s + grace
         return keep, (stuck_open, self.silent_for > full)
 
     @property
     def opening_heard(self) -> bool:
-        return self.opened_m >= 0.005
+        return self.opened_m >= self.p.opening_heard_m

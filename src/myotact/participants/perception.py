@@ -37,23 +37,38 @@ _A_REF = 0.5   # A: the 0 dB reference drive (the paper's peak current)
 
 @dataclass(frozen=True)
 class PerceptionParams:
+    """One participant's perception. The defaults are the ``[participants]`` config's central
+    values (a test checks them); :class:`~myotact.participants.Population` draws every field
+    from the config."""
+
     threshold_db: float = -30.0          # detection threshold, dB re 0.5 A
     perceives_tactor: bool = True
     jnd_intensity_db: float = 3.0        # intensity JND on the upper arm
     weber_frequency: float = 0.30        # frequency Weber fraction on the arm
     side_window_s: float = 0.35          # integration before deciding palmar/dorsal
     p_side_max: float = 0.95             # asymptotic p(correct), strong and long cue, trained
+    side_full_sl_db: float = 10.0        # the side cue at full strength from this SL …
+    side_full_s: float = 0.3             # … and this duration
+    pulsing_depth: float = 0.5           # envelope modulation felt as pulsing (palmar)
     reaction_s: float = 0.40             # simple RT at the upper arm under a concurrent task
     off_hold_s: float = 0.2              # silence that means the vibration stopped (> pulse gap)
+    sweep_need_sigma_log: float = 0.3    # per vibration, σ of log of the sweep needed
+    intensity_smoothing: float = 0.1     # per period, weight of the amplitude in the intensity
+    location_reread_s: float = 0.5       # a held contact's location re-read this often
     learn_r0: float = 0.55               # learning curve r(trial) = r∞ − (r∞ − r0)·e^(−trial/τ)
-    learn_rinf: float = 0.92
-    learn_tau_trials: float = 15.0
+    learn_rinf: float = 0.90
+    learn_tau_trials: float = 20.0
     # incidental cues
     p_stall_detect: float = 0.95
     stall_delay_s: float = 0.22
+    stall_delay_jitter: float = 0.3      # a stall's delay × uniform(1 − j, 1 + j)
     wrist_force_threshold_n: float = 1.5  # pushing felt at the wrist above this (noisy)
-    wrist_force_noise_n: float = 0.6
+    wrist_force_noise_n: float = 0.5
+    wrist_force_min_n: float = 0.3       # floor of the redrawn threshold
     wrist_delay_s: float = 0.18
+    push_release_frac: float = 0.5       # a push ends below this fraction of the threshold
+    load_adapt_per_period: float = 0.01  # the felt normal load adapts by this per period …
+    load_adapt_pushed_per_period: float = 0.002   # … and by this while a push is felt
 
 
 def learning_factor(params: PerceptionParams, trial: int) -> float:
@@ -101,8 +116,10 @@ class TactorPerception:
         self.r = learning_factor(self.p, trial)
 
     def _p_side(self, sl_db: float, dur_s: float) -> float:
-        # toward chance for short or weak cues; p_side_max·r for ≥ 10 dB SL and ≥ window
-        strength = min(1.0, max(0.0, sl_db / 10.0)) * min(1.0, dur_s / 0.3)
+        # toward chance for short or weak cues; p_side_max·r from side_full_sl_db and
+        # side_full_s on
+        p = self.p
+        strength = min(1.0, max(0.0, sl_db / p.side_full_sl_db)) * min(1.0, dur_s / p.side_full_s)
         pmax = 0.5 + (self.p.p_side_max - 0.5) * min(1.0, self.r / self.p.learn_rinf)
         return 0.5 + (pmax - 0.5) * strength
 
@@ -122,13 +139,15 @@ class TactorPerception:
             self._amp_peak = amp
             self._side_decided = False
             # per-vibration draw of the frequency change needed to notice the sweep
-            self._sweep_need = p.weber_frequency * math.exp(self._rng.normal(0.0, 0.3)) * math.sqrt(
-                p.learn_rinf / max(self.r, 0.1))
+            self._sweep_need = (p.weber_frequency
+                                * math.exp(self._rng.normal(0.0, p.sweep_need_sigma_log))
+                                * math.sqrt(p.learn_rinf / max(self.r, 0.1)))
             ev = ("on", t, 0.0)
         elif felt:
             self._mod_max = max(self._mod_max, env_max)
             self._mod_min = min(self._mod_min, env_min)
-            self._amp_peak = 0.9 * self._amp_peak + 0.1 * amp
+            a = p.intensity_smoothing
+            self._amp_peak = (1.0 - a) * self._amp_peak + a * amp
         elif self._raw_on and t - self._last_felt_t >= p.off_hold_s:
             # the gaps of a pulsing vibration are not its end: it has stopped once nothing has
             # been felt for longer than a pulse gap
@@ -140,7 +159,7 @@ class TactorPerception:
             self._delay.append((t + p.reaction_s, ev))
         if self._raw_on and not self._side_decided and t - self._raw_onset >= p.side_window_s:
             self._side_decided = True
-            pulsing = (self._mod_max - self._mod_min) > 0.5
+            pulsing = (self._mod_max - self._mod_min) > p.pulsing_depth
             sl = 20.0 * math.log10(max(self._amp_peak, 1e-9) / _A_REF) - p.threshold_db
             pc = self._p_side(sl, t - self._raw_onset)
             # decision variable: true modulation ±1 plus Gaussian noise giving p(correct) = pc
@@ -152,7 +171,7 @@ class TactorPerception:
             x_hat = min(1.0, max(0.0, 1.0 - (i_hat / _A_REF) ** 2))
             self._delay.append((t + p.reaction_s, ("side", side, x_hat)))
             self._last_x_t = t
-        if (self._raw_on and self._side_decided and t - self._last_x_t >= 0.5):
+        if (self._raw_on and self._side_decided and t - self._last_x_t >= p.location_reread_s):
             # a held contact: the intensity keeps telling where it is
             self._last_x_t = t
             w = p.jnd_intensity_db / 20.0 * math.log(10.0)
@@ -204,7 +223,8 @@ class CuePerception:
         if stalled and not self._stall_raw:
             self._stall_raw = True
             if self._rng.random() < p.p_stall_detect:
-                self._delay.append((t + p.stall_delay_s * (0.7 + 0.6 * self._rng.random()),
+                j = p.stall_delay_jitter
+                self._delay.append((t + p.stall_delay_s * ((1.0 - j) + 2.0 * j * self._rng.random()),
                                     ("stall", True)))
         elif not stalled and self._stall_raw:
             self._stall_raw = False
@@ -218,7 +238,7 @@ class CuePerception:
             fb = self._f_base = [w0, w1, w2]
         d0, d1, d2 = w0 - fb[0], w1 - fb[1], w2 - fb[2]
         # a person feels a change of load, not the steady weight of the hand
-        g = 0.01 if not self._push_raw else 0.002
+        g = p.load_adapt_per_period if not self._push_raw else p.load_adapt_pushed_per_period
         fb[0] += g * d0
         fb[1] += g * d1
         fb[2] += g * d2
@@ -227,9 +247,9 @@ class CuePerception:
             self._push_raw = True
             direction = np.array([d0, d1, d2]) / max(f, 1e-9)
             self._delay.append((t + p.wrist_delay_s, ("push", direction)))
-        elif self._push_raw and f < 0.5 * self._push_thr:
+        elif self._push_raw and f < p.push_release_frac * self._push_thr:
             self._push_raw = False
-            self._push_thr = max(0.3, p.wrist_force_threshold_n
+            self._push_thr = max(p.wrist_force_min_n, p.wrist_force_threshold_n
                                  + self._rng.normal(0.0, p.wrist_force_noise_n))
             self._delay.append((t + p.wrist_delay_s, ("push", None)))
         while self._delay and self._delay[0][0] <= t:

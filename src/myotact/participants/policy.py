@@ -57,9 +57,8 @@ class TaskKnowledge:
     well between thumb and fingers; ``place_pos``: wrist position with the held object in the end
     bin; ``bin_half_width_m``: the end bin's inner half-width (seen in practice);
     ``open_aperture_m`` / ``object_diameter_m``: how far the hand closes before it stops on
-    the object; ``closing_speed_m_s``: finger speed at full command; ``x_good``: where on the
-    fingers (0 proximal .. 1 distal) the object touches in a good grasp (the bench's grasp point
-    lies 6 cm along the 7.75 cm finger).
+    the object; ``closing_speed_m_s``: finger speed at full command. Where on the fingers a
+    good grasp touches is learned too: the ``x_good`` key of :class:`PolicyParams`.
     """
 
     home_pos: np.ndarray
@@ -74,7 +73,6 @@ class TaskKnowledge:
     open_aperture_m: float = 0.10
     object_diameter_m: float = 0.02
     closing_speed_m_s: float = 0.3
-    x_good: float = 0.75
     bin_half_width_m: float = 0.016
 
     @classmethod
@@ -248,6 +246,19 @@ class PolicyParams:
     release_raise_m: float
     rezero_settle_s: float
     rezero_open_delay_s: float
+    x_good: float
+    command_s_max: float
+    over_walls_far_m: float
+    over_walls_clear_m: float
+    glance_shape: float
+    # the monitors' (myotact.participants.monitors)
+    twitch_speed_m_s: float
+    drift_speed_m_s: float
+    misbehave_decay: float
+    unintended_decay_m_s: float
+    effort_closed_m: float
+    opening_heard_m: float
+    opening_grace_s: float
 
     @classmethod
     def from_config(cls, config=None, **draws) -> "PolicyParams":
@@ -324,10 +335,6 @@ def _quat_yaw(q: np.ndarray, yaw_rad: float) -> np.ndarray:
 #: 1994), then across it, the diagonals, and a second ring along and across
 _RIM_STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, -1), (1, -1), (-1, 1), (2, 0),
               (-2, 0), (0, 2), (0, -2))
-#: a reach longer than this (m, horizontal) goes over the bins' walls (the bins are 17.5 cm
-#: apart, 5.1 and 7.6 cm tall), this high above the higher of its ends (m)
-_FAR_M = 0.08
-_CLEAR_M = 0.08
 #: numerical guard: a horizontal distance below this (m) has no direction
 _TINY_M = 1e-6
 #: a min-jerk segment's peak speed is 1.875 × its mean speed (mathematics of the profile)
@@ -567,11 +574,11 @@ class Policy:
         pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, self.p.pregrasp_raise_m])
         speed = self.p.reach_speed_m_s if self.n_search == 0 else self.p.explore_speed_m_s
         self._legs = []
-        if (np.linalg.norm(pre[:2] - self._target[:2]) > _FAR_M
-                and self._target[2] < pre[2] + 0.5 * _CLEAR_M):
+        if (np.linalg.norm(pre[:2] - self._target[:2]) > self.p.over_walls_far_m
+                and self._target[2] < pre[2] + 0.5 * self.p.over_walls_clear_m):
             # a long way (to the other bin) from down among the bins: over their walls, then
             # down to the pre-grasp point
-            up = max(self._target[2], pre[2]) + _CLEAR_M
+            up = max(self._target[2], pre[2]) + self.p.over_walls_clear_m
             self._legs = [np.array([pre[0], pre[1], up]), pre]
             pre = np.array([self._target[0], self._target[1], up])
         self._move(t, pre, speed, self._grasp_quat)
@@ -632,7 +639,7 @@ class Policy:
         p, g = self.p, self.rngs.gaze
         rate = p.look_away_rate_hz * (p.look_away_boost if t < self.boost_until else 1.0)
         if g.random() < rate * dt:
-            self.glance_until = t + g.gamma(4.0, p.glance_mean_s / 4.0)
+            self.glance_until = t + g.gamma(p.glance_shape, p.glance_mean_s / p.glance_shape)
             return False
         return True
 
@@ -846,10 +853,10 @@ class Policy:
             return "outside" if tactor == 2 else "empty"
         if (tactor == 1 and n.side == 1 and self.n_adjust < p.max_adjust
                 and math.isfinite(tp.x_hat)):
-            if tp.x_hat > k.x_good + p.x_deeper:
+            if tp.x_hat > p.x_good + p.x_deeper:
                 self.n_adjust += 1
                 return "deeper"
-            if tp.x_hat < k.x_good - p.x_tolerance:
+            if tp.x_hat < p.x_good - p.x_tolerance:
                 self.n_adjust += 1
                 return "shallower"
         return "hold"
@@ -888,7 +895,7 @@ class Policy:
                 # letting go of the place (half the offset when going shallower: a deep grasp
                 # still holds)
                 sgn = 1.0 if verdict == "deeper" else -p.location_hedge
-                d = sgn * max(p.adjust_min_m, abs(x_hat - k.x_good) * k.finger_length_m)
+                d = sgn * max(p.adjust_min_m, abs(x_hat - p.x_good) * k.finger_length_m)
                 self._opening_until = t + p.adjust_open_frac * p.open_time_s
                 self._move(t + p.adjust_delay_s, self._target + d * self._a,
                            p.approach_speed_m_s)
@@ -922,7 +929,7 @@ class Policy:
             # without, here less the approach's deliberate overshoot
             g = self.felt_position(pr)
             if math.isfinite(x_hat):
-                g = g + (x_hat - k.x_good) * k.finger_length_m * self._a
+                g = g + (x_hat - p.x_good) * k.finger_length_m * self._a
                 sd = self._location_sd(x_hat)
             else:
                 g = g - p.overshoot_m * self._a
@@ -1001,8 +1008,8 @@ class Policy:
             # lost grasp says which way to move along the fingers; without one the participant
             # tries the next position of the search pattern
             x = self._lost_x_hat
-            if math.isfinite(x) and abs(x - k.x_good) > p.lost_x_min:
-                self._shift_next(0.0, p.location_hedge * (x - k.x_good) * k.finger_length_m,
+            if math.isfinite(x) and abs(x - p.x_good) > p.lost_x_min:
+                self._shift_next(0.0, p.location_hedge * (x - p.x_good) * k.finger_length_m,
                                  relative=True)
             self.n_search += 1
         self._move(t, self._target + np.array([0.0, 0.0, p.drop_raise_m]), p.explore_speed_m_s)
@@ -1041,7 +1048,7 @@ class Policy:
             if n.felt and n.side == 1 and math.isfinite(tp.x_hat):
                 # the felt contact location says where the object sits along the fingers
                 # (hedged: half the felt offset, the estimate is noisy)
-                goal = goal + p.location_hedge * (k.x_good - tp.x_hat) * k.finger_length_m * self._a
+                goal = goal + p.location_hedge * (p.x_good - tp.x_hat) * k.finger_length_m * self._a
             self._move(t, goal, p.approach_speed_m_s)
             self._enter(Phase.LOWER, t)
 

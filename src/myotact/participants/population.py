@@ -30,6 +30,14 @@ from myotact.participants.policy import (Action, Policy, PolicyParams, Proprioce
 
 __all__ = ["ParticipantParams", "Participant", "Population", "draw_cohort"]
 
+#: :class:`PerceptionParams` fields that are ``[participants]`` keys of the same name (the same
+#: for everyone; the drawn ones are set in :meth:`Population.draw`)
+_PERCEPTION_KEYS = ("side_window_s", "p_side_max", "side_full_sl_db", "side_full_s",
+                    "pulsing_depth", "off_hold_s", "sweep_need_sigma_log", "intensity_smoothing",
+                    "location_reread_s", "stall_delay_jitter", "wrist_force_min_n",
+                    "wrist_delay_s", "push_release_frac", "load_adapt_per_period",
+                    "load_adapt_pushed_per_period")
+
 
 @dataclass(frozen=True)
 class ParticipantParams:
@@ -59,8 +67,8 @@ class Population:
         drift = math.exp(c.drift_sigma_log * float(np.clip(rng.standard_normal(),
                                                             -c.drift_max_sd, c.drift_max_sd)))
         # a person-level amplitude (skin, subcutaneous fat) and a smaller per-site ratio
-        person = lg(c.mvc_median_v, c.mvc_sigma_log * math.sqrt(0.85))
-        site = c.mvc_sigma_log * math.sqrt(0.15)
+        person = lg(c.mvc_median_v, c.mvc_sigma_log * math.sqrt(c.mvc_person_var_frac))
+        site = c.mvc_sigma_log * math.sqrt(c.mvc_site_var_frac)
         emg = EmgParams(
             mvc_rms_flexor_v=lg(person, site),
             mvc_rms_extensor_v=lg(person, site),
@@ -73,17 +81,19 @@ class Population:
         perceives = bool(rng.random() >= c.p_non_perceiver)
         perc = PerceptionParams(
             threshold_db=float(rng.normal(c.threshold_db_mean, c.threshold_db_sd))
-            if perceives else 20.0,
+            if perceives else c.non_perceiver_threshold_db,
             perceives_tactor=perceives,
             jnd_intensity_db=u(c.jnd_db_lo, c.jnd_db_hi),
             weber_frequency=u(c.weber_freq_lo, c.weber_freq_hi),
-            reaction_s=max(0.15, float(rng.normal(c.reaction_s_mean, c.reaction_s_sd))),
+            reaction_s=max(c.reaction_s_min, float(rng.normal(c.reaction_s_mean, c.reaction_s_sd))),
             learn_r0=u(c.learn_r0_lo, c.learn_r0_hi), learn_rinf=c.learn_rinf,
             learn_tau_trials=u(c.learn_tau_lo, c.learn_tau_hi),
             p_stall_detect=c.p_stall_detect,
             stall_delay_s=c.stall_delay_s,
-            wrist_force_threshold_n=max(0.3, float(rng.normal(c.wrist_force_n, c.wrist_force_sd_n))),
-            wrist_force_noise_n=c.wrist_force_sd_n)
+            wrist_force_threshold_n=max(c.wrist_force_min_n,
+                                        float(rng.normal(c.wrist_force_n, c.wrist_force_sd_n))),
+            wrist_force_noise_n=c.wrist_force_sd_n,
+            **{k: getattr(c, k) for k in _PERCEPTION_KEYS})
         skill = math.exp(rng.normal(0.0, c.skill_sigma_log))
         look_q = float(rng.beta(c.look_away_a, c.look_away_b))
         pol = PolicyParams.from_config(
@@ -94,8 +104,9 @@ class Population:
             explore_speed_m_s=c.explore_speed_m_s * skill,
             transport_speed_m_s=c.transport_speed_m_s * skill,
             bias_along_m=float(rng.normal(c.reach_bias_mean_m, c.reach_bias_sd_m)),
-            bias_lateral_m=float(rng.normal(0.0, c.reach_bias_sd_m * 0.5)),
-            close_s=float(np.clip(rng.normal(c.close_s_mean, c.close_s_sd), 0.2, 1.0)),
+            bias_lateral_m=float(rng.normal(0.0, c.reach_bias_sd_m * c.reach_bias_lateral_frac)),
+            close_s=float(np.clip(rng.normal(c.close_s_mean, c.close_s_sd), c.close_s_min,
+                                  c.close_s_max)),
             close_hold_s=float(c.close_hold_s * math.exp(rng.normal(0.0, c.close_hold_sd_log))),
             search_step_m=c.search_step_m * math.sqrt(skill),
             explore_taps=int(rng.integers(min(c.explore_taps_lo, c.explore_taps_hi),
@@ -218,12 +229,13 @@ class Participant:
         if self._map is None:
             raise RuntimeError(f"participant {self.id}: learn_calibration() before acting")
         lo, up, mvc = self._map
+        s_max = self.params.policy.command_s_max
         out = []
         for s, i in ((s_f, 0), (s_x, 1)):
             if s <= 0:
                 out.append(0.0)
                 continue
-            env = lo[i] + min(s, 1.2) * (up[i] - lo[i])
+            env = lo[i] + min(s, s_max) * (up[i] - lo[i])
             out.append(min(1.0, (env / mvc[i]) ** 2))
         return out[0], out[1]
 
