@@ -1,13 +1,13 @@
-"""SYSTEM.md §5 and §10, from outside: with ``[feedback] amplitude_a = 0`` a ``feedback`` study
-is bit-identical to a ``standard`` study of the same seed, trial by trial (a tactor that never
-vibrates teaches nothing), and with the tactor on it is not."""
-import warnings
+"""SYSTEM.md §5 and §10, from outside (the command line): with ``[feedback] amplitude_a = 0`` a
+``feedback`` study is bit-identical to a ``standard`` study of the same seed, trial by trial (a
+tactor that never vibrates teaches nothing), and with the tactor on it is not."""
+import subprocess
+import sys
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from myotact.config import Config
 from myotact.study.recording import SessionReader
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -23,14 +23,18 @@ TRACES = ("emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close", "u_
 
 
 def _study(tmp_path, name, condition, amplitude):
-    from myotact.pipelines.study import run_study
-    cfg = Config.default().replace(study=SHORT, calibration={"window_s": 2.0},
-                                   feedback={"amplitude_a": amplitude})
+    """``myotact study`` from the command line (a fresh process, its own Dask worker)."""
+    cfg = tmp_path / f"{name}.toml"
+    short = "\n".join(f"{k} = {v}" for k, v in SHORT.items())
+    cfg.write_text(f"[study]\n{short}\n\n[calibration]\nwindow_s = 2.0\n\n"
+                   f"[feedback]\namplitude_a = {amplitude}\n")
     out = tmp_path / name
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")          # one group: no statistics to compute
-        run_study(out, participants=2, trials=2, seed=2, config=cfg, conditions=(condition,),
-                  progress=False, permutations=0, report=False, engine="inline")
+    done = subprocess.run(
+        [sys.executable, "-m", "myotact", "study", "--out", str(out), "--participants", "2",
+         "--trials", "2", "--seed", "2", "--conditions", condition, "--config", str(cfg),
+         "--workers", "1", "--quiet", "--no-report"],
+        capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-2000:]
     return out
 
 
