@@ -79,10 +79,14 @@ def main(dirs):
             print()
         row = {"seed": run.get("seed", d.name)}
         same = 0
+        row["missed"] = []
         for m, (ps, _, pt, _) in PAPER.items():
             g = group_stats(st, m)
             row[m] = (g["standard"], g["tactile"])
-            same += (g["tactile"][0] - g["standard"][0]) * (float(pt) - float(ps)) > 0
+            ok = (g["tactile"][0] - g["standard"][0]) * (float(pt) - float(ps)) > 0
+            same += ok
+            if not ok:
+                row["missed"].append(LABEL[m])
         row["levene_p"] = st["levene"]["score"].get("pvalue", math.nan)
         row["manova_p"] = st.get("manova", {}).get("hotelling_lawley", {}).get("pvalue", math.nan)
         row["np_manova_p"] = st.get("np_manova", {}).get("anova_type", {}).get("pvalue_df2_inf",
@@ -90,18 +94,21 @@ def main(dirs):
         row["same_direction"] = same
         rows.append(row)
     head = " | ".join(f"{LABEL[m]} std | tac" for m in PAPER)
-    print(f"| seed | {head} | Levene p (score) | directions as the paper |")
-    print("|---" * (2 + 2 * len(PAPER) + 1) + "|")
+    print(f"| seed | {head} | Levene p (score) | MANOVA p | np-MANOVA p | directions as the "
+          "paper (missed) |")
+    print("|---" * (2 + 2 * len(PAPER) + 3) + "|")
     print("| paper | " + " | ".join(f"{ps}±{pse} | {pt}±{pte}" for ps, pse, pt, pte in
-                                     PAPER.values()) + " | < 0.05 | 5 / 5 |")
+                                     PAPER.values()) + " | < 0.05 | < 0.05 | < 0.05 | 5 / 5 |")
     for r in rows:
         cells = []
         for m in PAPER:
             (ms, ss), (mt, st_) = r[m]
             d = DIGITS[m]
             cells.append(f"{ms:.{d}f}±{ss:.{d}f} | {mt:.{d}f}±{st_:.{d}f}")
+        missed = f" ({', '.join(r['missed'])})" if r["missed"] else ""
         print(f"| {r['seed']} | " + " | ".join(cells) +
-              f" | {r['levene_p']:.4f} | {r['same_direction']} / 5 |")
+              f" | {r['levene_p']:.4f} | {r['manova_p']:.3g} | {r['np_manova_p']:.3g} | "
+              f"{r['same_direction']} / 5{missed} |")
     if len(rows) > 1:
         summary(rows)
 
