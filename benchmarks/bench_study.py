@@ -3,14 +3,16 @@
     PYTHONPATH=src python benchmarks/bench_study.py [--participants 2] [--trials 2]
         [--workers 1] [--seed 0] [--out DIR] [--full-practice]
 
-Runs ``run_study`` in a fresh folder (sessions, tables, stats; the report is built and timed
-separately, as its cost does not grow with the study), then, in the same run, times bare ``mujoco.mj_step`` of
+Runs ``run_study`` in a fresh folder (sessions, tables, stats; then the report, timed
+separately: its cost does not grow with the study), then, in the same run, times bare ``mujoco.mj_step`` of
 the very model that was simulated (``/meta/model_xml`` of a session) for a sample of steps, and
 prints: steps, simulated seconds, wall time, bare-physics steps/s, the bare-physics time of the
 study's steps (one core), and the ratios
 
 * ``wall / bare``          — the study's wall time ÷ the bare-physics time on one core;
-* ``wall × workers / bare`` — per core (what §10's "≤ 2 ×" compares on a busy 2-core machine).
+* ``wall × workers / bare`` — per core (what §10's "≤ 2 ×" compares on a busy 2-core machine);
+* ``bare / whole``         — SYSTEM.md §10's "a study, whole command" ratio: the bare-physics
+  time ÷ the study's wall time plus the report's (1 worker: target ≥ 0.5).
 
 Without ``--full-practice`` the practice phases are shortened (practice with vision: one success
 at most 60 s; without vision: 60 s) so that the small study is dominated by its recorded trials.
@@ -65,6 +67,7 @@ def main() -> None:
                                  "practice_blind_s": 60.0})
     tmp = None
     before = None
+    report_s = None
     if args.existing is None:
         from myotact.bench import Bench
         before = bare_steps_per_s(Bench(cfg, seed=0).model_xml())
@@ -99,6 +102,11 @@ def main() -> None:
     print(f"bare mj_step (mean): {rate:,.0f} steps/s -> {bare_s:.1f} s for the study's steps (1 core)")
     print(f"wall / bare = {run['wall_s'] / bare_s:.2f}; "
           f"wall x workers / bare = {run['wall_s'] * run['workers'] / bare_s:.2f}")
+    if report_s is not None:             # SYSTEM.md §10: the whole command, report included
+        whole = run["wall_s"] + report_s
+        print(f"whole command (study + report {report_s:.1f} s) {whole:.1f} s: "
+              f"bare / whole = {bare_s / whole:.3f} (the §10 ratio, per worker: "
+              f"{bare_s / (whole * run['workers']):.3f})")
     if tmp is not None:
         shutil.rmtree(tmp, ignore_errors=True)
 
