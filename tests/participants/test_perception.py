@@ -136,12 +136,12 @@ def _numpy_cues(p, forces, seed):
             raw = False
             thr = max(0.3, p.wrist_force_threshold_n + rng.normal(0.0, p.wrist_force_noise_n))
         out.append((f, raw))
-    return out, dirs, base
+    return out, dirs
 
 
 def test_wrist_load_arithmetic_matches_numpy_formulation_exactly():
     """The cue perception runs in Python floats per component; it gives the numpy
-    formulation's adapted load and push directions to the bit (a simulated study's trials
+    formulation's push states and directions to the bit (a simulated study's trials
     depend on it)."""
     p = PerceptionParams(wrist_force_threshold_n=1.0, wrist_delay_s=0.0)
     rng = np.random.default_rng(3)
@@ -150,14 +150,15 @@ def test_wrist_load_arithmetic_matches_numpy_formulation_exactly():
     forces = (np.array([0.1, -0.2, -4.0]) + rng.normal(0.0, 0.05, (1500, 3))
               + np.repeat(push, 50, axis=0))
     c = CuePerception(p, np.random.default_rng(9))
-    ref, ref_dirs, ref_base = _numpy_cues(p, forces, 9)
-    dirs = []
+    ref, ref_dirs = _numpy_cues(p, forces, 9)
+    dirs, pushed = [], []
     for i, wf in enumerate(forces):
         was = c.push
-        c.update(0.01 * i, False, wf)
+        c.update(0.01 * i, False, wf)       # no delay: the percept is the raw state
+        pushed.append(c.push)
         if c.push and not was:
             dirs.append(c.push_dir)
+    assert pushed == [raw for _, raw in ref]
     assert len(dirs) == len(ref_dirs) > 3
     for a, b in zip(dirs, ref_dirs):
         assert np.array_equal(a, b)
-    assert np.array_equal(np.asarray(c._f_base), ref_base)
