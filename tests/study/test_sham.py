@@ -22,20 +22,24 @@ TRACES = ("emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close", "u_
           "gaze_on_target")
 
 
-def _study(tmp_path, name, condition, amplitude):
-    """``myotact study`` from the command line (a fresh process, its own Dask worker)."""
-    cfg = tmp_path / f"{name}.toml"
-    short = "\n".join(f"{k} = {v}" for k, v in SHORT.items())
-    cfg.write_text(f"[study]\n{short}\n\n[calibration]\nwindow_s = 2.0\n\n"
-                   f"[feedback]\namplitude_a = {amplitude}\n")
-    out = tmp_path / name
-    done = subprocess.run(
-        [sys.executable, "-m", "myotact", "study", "--out", str(out), "--participants", "2",
-         "--trials", "2", "--seed", "2", "--conditions", condition, "--config", str(cfg),
-         "--workers", "1", "--quiet", "--no-report"],
-        capture_output=True, text=True, timeout=900)
-    assert done.returncode == 0, done.stderr[-2000:]
-    return out
+def _studies(tmp_path, runs):
+    """``myotact study`` from the command line, one fresh process (with its own Dask worker)
+    per ``(name, condition, amplitude)``, all started at once; their folders by name."""
+    procs = {}
+    for name, condition, amplitude in runs:
+        cfg = tmp_path / f"{name}.toml"
+        short = "\n".join(f"{k} = {v}" for k, v in SHORT.items())
+        cfg.write_text(f"[study]\n{short}\n\n[calibration]\nwindow_s = 2.0\n\n"
+                       f"[feedback]\namplitude_a = {amplitude}\n")
+        procs[name] = subprocess.Popen(
+            [sys.executable, "-m", "myotact", "study", "--out", str(tmp_path / name),
+             "--participants", "2", "--trials", "2", "--seed", "2", "--conditions", condition,
+             "--config", str(cfg), "--workers", "1", "--quiet", "--no-report"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    for name, proc in procs.items():
+        _, err = proc.communicate(timeout=900)
+        assert proc.returncode == 0, err[-2000:]
+    return {name: tmp_path / name for name in procs}
 
 
 def _traces(out):
@@ -53,8 +57,9 @@ def _trials(out):
 
 
 def test_a_silent_feedback_study_is_the_standard_study(tmp_path):
-    std = _study(tmp_path, "standard", "standard", 0.5)
-    sham = _study(tmp_path, "sham", "feedback", 0.0)
+    out = _studies(tmp_path, [("standard", "standard", 0.5), ("sham", "feedback", 0.0),
+                              ("feedback", "feedback", 0.5)])
+    std, sham = out["standard"], out["sham"]
     pd.testing.assert_frame_equal(_trials(std), _trials(sham))
     a, b = _traces(std), _traces(sham)
     assert a.keys() == b.keys() and len(a) == 4
@@ -63,7 +68,7 @@ def test_a_silent_feedback_study_is_the_standard_study(tmp_path):
         for name in TRACES:
             np.testing.assert_array_equal(a[key][1][name], b[key][1][name], err_msg=f"{key} {name}")
     # the test can fail: with the tactor on, the same people do something else
-    on = _traces(_study(tmp_path, "feedback", "feedback", 0.5))
+    on = _traces(out["feedback"])
     contact = sum(int((a[k][1]["contact_side"] != 0).any()) for k in a)
     assert contact >= 2, "no trial touched the object: the identity would be trivial"
     # (in 14 s the felt touches change the taps — where the hand stops — more often than the
