@@ -85,3 +85,13 @@ def test_new_control_keys_validated():
         Config.from_toml("[emg]\nnotch_q = 0\n")
     with pytest.raises(ConfigError, match="rezero_s"):
         Config.from_toml("[calibration]\nrezero_s = 0\n")
+
+
+def test_participant_keys_that_go_together_are_checked():
+    with pytest.raises(ConfigError, match="mvc_site_var_frac = 0.2.*sum to 1"):
+        Config.default().replace(participants={"mvc_site_var_frac": 0.2})
+    with pytest.raises(ConfigError, match="close_s_min = 0.9 must not exceed close_s_max = 0.8"):
+        Config.default().replace(participants={"close_s_min": 0.9, "close_s_max": 0.8})
+    ok = Config.default().replace(participants={"mvc_person_var_frac": 0.7,
+                                                "mvc_site_var_frac": 0.3})
+    assert ok.participants.mvc_site_var_frac == 0.3

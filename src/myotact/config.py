@@ -1099,6 +1099,14 @@ def _check_relations(cfg: Config) -> None:
         raise ConfigError(f"[feedback] render_hz = {fb.render_hz}: expected a whole multiple of "
                           "the 1000 Hz tick in 1000..192000 Hz (e.g. 8000)")
     _check_lo_hi_pairs(cfg)
+    pc = cfg.participants
+    if abs(pc.mvc_person_var_frac + pc.mvc_site_var_frac - 1.0) > 1e-9:
+        raise ConfigError(f"[participants] mvc_person_var_frac = {pc.mvc_person_var_frac} and "
+                          f"mvc_site_var_frac = {pc.mvc_site_var_frac}: the two shares of the "
+                          "variance must sum to 1")
+    if not pc.close_s_min <= pc.close_s_max:
+        raise ConfigError(f"[participants] close_s_min = {pc.close_s_min} must not exceed "
+                          f"close_s_max = {pc.close_s_max}")
     c = cfg.calibration
     for ch in ("flexor", "extensor"):
         lo_v, hi_v = getattr(c, f"lower_{ch}"), getattr(c, f"upper_{ch}")
