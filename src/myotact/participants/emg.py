@@ -186,12 +186,8 @@ class EmgSynth:
         act = self._act
         dec_f = on if u_f >= act[0] else off          # onset faster than offset
         dec_x = on if u_x >= act[1] else off
-        bi = self._bi                                 # _noise_rows and _drift_rows when due
-        if bi + n > self._buf.shape[0]:
-            bi = self._noise_rows(n)
-        zi = self._zi
-        if zi + (self._n_done % self.DRIFT_STEP + n) // self.DRIFT_STEP > self._zdrift.shape[0]:
-            zi = self._drift_rows(n)
+        bi = self._noise_rows(n)
+        zi = self._drift_rows(n)
         c_g, c_b, c_w = self._cdrift
         self._n_done, self._zi = _block(out, n, u_f, u_x, act, dec_f, dec_x, self._buf, bi,
                                         self._mvc, self._mix, self.log_gain, self.drift_floor,

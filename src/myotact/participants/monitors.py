@@ -4,6 +4,7 @@ only what a person hears of the motor and knows of their own intent."""
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 __all__ = ["TwitchMonitor", "DriftMonitor", "EffortMonitor"]
 
@@ -21,10 +22,10 @@ class TwitchMonitor:
         self.reopen_cap = -math.inf
 
     def update(self, t: float, open_phase: bool, open_idle: bool, speed: float,
-               opening_heard: bool, open_for: float, events: list, phase,
+               opening_heard: bool, open_for: float, events: list, phase: IntEnum,
                touched_t: float = -math.inf) -> tuple[bool, bool, bool]:
         """Returns (reopen now, a twitch answered now, it is a twitch again: re-zero).
-        ``phase``: the participant's phase (an enum member or a name), named in the event;
+        ``phase``: the participant's phase, named in the event (only when there is one);
         ``touched_t``: when a touch was last perceived — a twitch that began within a reaction
         time of it is put down to the touch (a bump answered by the reflex), not to drift."""
         if open_idle and speed > self.p.twitch_speed_m_s and self.twitch_t < 0:
@@ -36,8 +37,7 @@ class TwitchMonitor:
             answered = True
             again = (t - self.reopen_until < self.p.twitch_again_s
                      and self.twitch_t - touched_t > self.reaction)
-            name = getattr(phase, "name", phase)
-            events.append((t, "twitch", f"{name}: hand closing by itself, opened"))
+            events.append((t, "twitch", f"{phase.name}: hand closing by itself, opened"))
             self.twitch_t = -1.0
             self.reopen_until = t + self.p.reopen_s
             self.reopen_cap = t + self.p.reopen_max_s

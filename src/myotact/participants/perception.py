@@ -120,7 +120,7 @@ class TactorPerception:
         # side_full_s on
         p = self.p
         strength = min(1.0, max(0.0, sl_db / p.side_full_sl_db)) * min(1.0, dur_s / p.side_full_s)
-        pmax = 0.5 + (self.p.p_side_max - 0.5) * min(1.0, self.r / self.p.learn_rinf)
+        pmax = 0.5 + (p.p_side_max - 0.5) * min(1.0, self.r / p.learn_rinf)
         return 0.5 + (pmax - 0.5) * strength
 
     def update(self, t: float, amp: float, hz: float, env_min: float, env_max: float
@@ -231,8 +231,7 @@ class CuePerception:
             self._delay.append((t + p.stall_delay_s, ("stall", False)))
         # the three components as Python floats: the same IEEE operations as numpy's
         # element-wise ones, without a small array per operation
-        w0, w1, w2 = (wrist_force_n.tolist() if type(wrist_force_n) is np.ndarray
-                      else np.asarray(wrist_force_n, float).tolist())
+        w0, w1, w2 = np.asarray(wrist_force_n, float).tolist()
         fb = self._f_base
         if fb is None:
             fb = self._f_base = [w0, w1, w2]
