@@ -457,7 +457,12 @@ class ParticipantsConfig:
                                    "wrist movement: SD per axis ÷ movement distance (Harris & "
                                    "Wolpert 1998; assumption for the size)", lo=0.0, hi=1.0)
     travel_noise: float = key(0.2, "1", "CV of the finger travel estimated by ear (duration of "
-                              "the motor sound × speed; assumption)", lo=0.0, hi=2.0)
+                              "the motor sound × speed): per closure, the gain of the heard "
+                              "finger speed is 1 + travel_noise·z (assumption)", lo=0.0, hi=2.0)
+    heard_speed_cv: float = key(0.1, "1", "per policy period, the SD of the heard finger speed "
+                                "÷ the speed (the motor's sound; between the pitch JND of a "
+                                "tone, ≈ 1 %, and the loudness JND of a noise, ≈ 1 dB or 12 %; "
+                                "assumption)", lo=0.0, hi=2.0)
     travel_hold_m: float = key(0.043, "m", "heard finger travel of a closure on the cylinder "
                                "(bench measurement, issue 19)", lo=0.0, lo_open=True, hi=0.5)
     travel_empty_m: float = key(0.061, "m", "heard finger travel of a closure on nothing "
@@ -489,6 +494,15 @@ class ParticipantsConfig:
                                "van Polanen et al. 2014: serial touching; assumption)",
                                lo=0, hi=50)
     explore_taps_hi: int = key(10, "1", "upper end of the taps' draw", lo=0, hi=50)
+    tap_distance_cv: float = key(0.15, "1", "CV of the distance a tap moved before it touched, as "
+                                 "the person feels it (proprioception of a movement's "
+                                 "extent; assumption)", lo=0.0, hi=2.0)
+    tap_hold_m: float = key(0.039, "m", "from the good grasp pose, the fingers' palmar face "
+                            "touches the cylinder after this much sideways motion toward the "
+                            "thumb's side (bench measurement 2026-12-18; 3.5 cm 2 cm deeper, "
+                            "5.5 cm 2 cm shallower)", lo=0.0, lo_open=True, hi=0.2)
+    tap_centre_min_m: float = key(0.005, "m", "the taps move the hand before closing only by more "
+                                  "than this (assumption)", lo=0.0, hi=0.1)
     tap_push_m: float = key(0.004, "m", "a tap (the open hand moved sideways toward the "
                             "thumb's side) goes this far past the fingers' closing travel onto "
                             "the object, travel_hold_m (assumption)", lo=0.0, hi=0.05)
@@ -596,9 +610,10 @@ class ParticipantsConfig:
     side_wait_s: float = key(0.45, "s", "besides a reaction time, how long a closing waits for "
                              "a vibration's side to be told (the perception's 0.35 s window + "
                              "0.1 s; assumption)", lo=0.0, hi=10.0)
-    drop_load_factor: float = key(1.5, "1", "a lightening of the hand by this × the person's "
-                                  "push threshold while carrying is a drop (assumption)",
-                                  lo=0.0, lo_open=True, hi=100.0)
+    load_sd_frac: float = key(1.0, "1", "SD of the felt change of the hand's load while "
+                              "carrying ÷ the person's push threshold (the threshold at d′ = 1, "
+                              "76 % correct in 2AFC; assumption): the lightening's likelihood of a drop (the object's "
+                              "weight gone) against a hold", lo=0.0, lo_open=True, hi=10.0)
     short_travel_frac: float = key(0.4, "1", "a stall heard after less than this fraction of "
                                    "travel_hold_m means the hand stopped short (weak or "
                                    "blocked), not a grasp: the person squeezes on, harder "

@@ -300,3 +300,39 @@ def test_perception_defaults_are_the_config_central_values():
     drawn = Population(c2).draw("P01", np.random.default_rng(0)).perception
     for k, v in changed.items():
         assert getattr(drawn, k) == v, k
+
+
+def test_the_load_felt_while_carrying_is_evidence_of_the_hold():
+    """While carrying, the felt lightening of the hand is a likelihood: none says held, the
+    object's weight gone says dropped. The present load replaces the last (a level, not news
+    to add up); not carrying, it says nothing."""
+    pp = PolicyParams.from_config()
+    w, sd = KNOW.object_weight_n, 0.75
+    assert w == pytest.approx(0.1018 * 9.81)
+    hb = HandBelief(pp, trust=0.0)
+    p0 = hb.closure(0.043, 0)
+    assert hb.carry_load(0.0, w, sd) > p0
+    assert hb.carry_load(0.5 * w, w, sd) == pytest.approx(p0)
+    once = hb.carry_load(2.0 * w, w, sd)
+    assert once < 0.35 and hb.carry_load(2.0 * w, w, sd) == once
+    hb.forget_load()
+    assert hb.p_hold == pytest.approx(p0)
+    assert hb.carry_load(w, w, 2 * sd) > hb.carry_load(w, w, sd)   # a coarser sense: less news
+
+
+def test_the_finger_speed_is_heard_with_noise_and_a_silent_motor_silent():
+    """The monitors and the heard travel use the speed as heard: the closure's gain (CV
+    travel_noise) times a per-period noise (CV heard_speed_cv); 0 is heard as 0."""
+    p = started()
+    at = KNOW.home_pos
+    heard = []
+    for i in range(200):
+        at = step(p, 0.01 * i, at, 0.0 if i < 100 else 0.01).wrist_pos
+        heard.append(p.policy.heard_speed_m_s)
+    assert heard[:100] == [0.0] * 100
+    h = np.array(heard[100:]) / 0.01
+    cv = p.params.policy.heard_speed_cv
+    assert np.std(h) / np.mean(h) == pytest.approx(cv, rel=0.3)
+    exact = started(heard_speed_cv=0.0, travel_noise=0.0)
+    step(exact, 0.0, KNOW.home_pos, 0.0123)
+    assert exact.policy.heard_speed_m_s == 0.0123

@@ -264,7 +264,8 @@ class Bench:
         self._J[_fast.WELD_ROW] = row
 
     def _make_geometry(self) -> geo.Geometry:
-        return geo.nominal_geometry(closing_speed_m_s=self.config.bench.finger_speed_m_s)
+        return geo.nominal_geometry(closing_speed_m_s=self.config.bench.finger_speed_m_s,
+                                    object_mass_kg=self.config.bench.object_mass_kg)
 
     def _measure_tare(self):
         """Force plate reading with nothing on it (plate and bins only)."""

@@ -85,6 +85,7 @@ class Geometry:
     finger_length_m: float            # strip length along the finger (base to tip)
     open_aperture_m: float            # fingertip-to-thumb-tip distance of the open hand
     closing_speed_m_s: float          # fingertip speed at full command
+    object_mass_kg: float = 0.1018    # the cylinder's mass (its weight is felt when lifted)
 
     def wrist_for_object(self, object_centre) -> np.ndarray:
         """Wrist position (hand in ``hand_quat``) that grasps an upright object whose centre is
@@ -95,7 +96,8 @@ class Geometry:
         return np.array([c[0] - g[0], c[1] - g[1], base_z + GRASP_HEIGHT_ABOVE_BASE_M])
 
 
-def nominal_geometry(*, closing_speed_m_s: float = 0.30) -> Geometry:
+def nominal_geometry(*, closing_speed_m_s: float = 0.30,
+                     object_mass_kg: float = 0.1018) -> Geometry:
     """The layout from the constants of this module and the hand's shape (no model needed)."""
     shape = HandShape()
     finger_length_m = strip_axis(shape)[2]
@@ -118,7 +120,7 @@ def nominal_geometry(*, closing_speed_m_s: float = 0.30) -> Geometry:
         grasp_pos=np.zeros(3), pregrasp_pos=np.zeros(3), place_pos=np.zeros(3),
         home_pos=np.zeros(3), rezero_pos=np.zeros(3), approach_dir=approach, finger_dir=finger,
         finger_length_m=finger_length_m, open_aperture_m=open_aperture_m,
-        closing_speed_m_s=closing_speed_m_s,
+        closing_speed_m_s=closing_speed_m_s, object_mass_kg=object_mass_kg,
     )
     grasp = g.wrist_for_object(obj_start)
     # placing: the same grip, with the object standing on the end bin's floor

@@ -39,10 +39,23 @@ class HandBelief:
         self.p = params
         self.trust = float(trust)
         self.log_odds = _logit(params.hold_prior)
+        self.load_llr = 0.0       # the load felt now while carrying (replaced each period)
 
     @property
     def p_hold(self) -> float:
-        return 1.0 / (1.0 + math.exp(-self.log_odds))
+        return 1.0 / (1.0 + math.exp(-(self.log_odds + self.load_llr)))
+
+    def carry_load(self, lighter_n: float, weight_n: float, sd_n: float) -> float:
+        """While carrying: the hand feels ``lighter_n`` (N) lighter than the load one is used
+        to. Held, the change is ≈ 0; dropped, it is the object's weight ``weight_n``; Gaussian
+        with SD ``sd_n``. The log-likelihood ratio of the present change replaces the last one
+        (the percept is a level, not news to add up). Returns p(held)."""
+        self.load_llr = -(lighter_n * weight_n - 0.5 * weight_n * weight_n) / (sd_n * sd_n)
+        return self.p_hold
+
+    def forget_load(self) -> None:
+        """Not carrying: the load says nothing of the hold."""
+        self.load_llr = 0.0
 
     def closure(self, travel_hat_m: float, tactor: int) -> float:
         """The belief after a closure: heard travel (m) and the tactor then (0 nothing felt, 1
@@ -53,6 +66,7 @@ class HandBelief:
         llr_travel = (-0.5 * ((travel_hat_m - mh) / sh) ** 2 - math.log(sh)
                       + 0.5 * ((travel_hat_m - me) / se) ** 2 + math.log(se))
         self.log_odds = _logit(p.hold_prior) + llr_travel + self.trust * self._llr_tactor(tactor)
+        self.load_llr = 0.0
         return self.p_hold
 
     def _llr_tactor(self, tactor: int) -> float:
@@ -97,6 +111,11 @@ class ObjectBelief:
         """``{name: (pos, weight)}`` → normalised hypotheses."""
         tot = sum(w for _, w in weights.values()) or 1.0
         self.sites = {n: [np.asarray(p, float).copy(), w / tot] for n, (p, w) in weights.items()}
+
+    def moved(self, name: str, delta) -> None:
+        """Touches put hypothesis ``name`` ``delta`` (m) from where it was believed."""
+        if name in self.sites:
+            self.sites[name][0] = self.sites[name][0] + np.asarray(delta, float)
 
     @property
     def best(self) -> str:

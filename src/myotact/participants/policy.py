@@ -74,6 +74,7 @@ class TaskKnowledge:
     object_diameter_m: float = 0.02
     closing_speed_m_s: float = 0.3
     bin_half_width_m: float = 0.016
+    object_weight_n: float = 0.1018 * 9.81
 
     @classmethod
     def from_geometry(cls, geo) -> "TaskKnowledge":
@@ -87,7 +88,8 @@ class TaskKnowledge:
                    open_aperture_m=float(geo.open_aperture_m),
                    object_diameter_m=float(geo.object_diameter_m),
                    closing_speed_m_s=float(geo.closing_speed_m_s),
-                   bin_half_width_m=0.5 * float(geo.end_bin_size[0]) - float(geo.bin_wall_m))
+                   bin_half_width_m=0.5 * float(geo.end_bin_size[0]) - float(geo.bin_wall_m),
+                   object_weight_n=9.81 * float(getattr(geo, "object_mass_kg", 0.1018)))
 
 
 @dataclass(slots=True)
@@ -170,6 +172,7 @@ class PolicyParams:
     criterion: float
     hold_prior: float
     travel_noise: float
+    heard_speed_cv: float
     travel_hold_m: float
     travel_empty_m: float
     p_vibration_held: float
@@ -215,7 +218,7 @@ class PolicyParams:
     dorsal_shift_m: float
     touch_wait_s: float
     side_wait_s: float
-    drop_load_factor: float
+    load_sd_frac: float
     short_travel_frac: float
     rim_high_m: float
     # constants of the movements, the senses and the decisions (each a config key)
@@ -259,6 +262,9 @@ class PolicyParams:
     effort_closed_m: float
     opening_heard_m: float
     opening_grace_s: float
+    tap_distance_cv: float
+    tap_hold_m: float
+    tap_centre_min_m: float
 
     @classmethod
     def from_config(cls, config=None, **draws) -> "PolicyParams":
@@ -297,12 +303,13 @@ class TrialRngs:
 
     memory: np.random.Generator      # reach, orientation, end-bin and release memory errors
     motor: np.random.Generator       # command and endpoint noise
-    senses: np.random.Generator      # proprioception, hearing of the finger travel
+    senses: np.random.Generator      # proprioception, felt distances
     gaze: np.random.Generator        # glances away
+    hearing: np.random.Generator     # the motor's sound: the finger speed as heard
 
     @classmethod
     def spawn(cls, rng: np.random.Generator) -> "TrialRngs":
-        return cls(*rng.spawn(4))
+        return cls(*rng.spawn(5))
 
 
 class Notice(NamedTuple):
@@ -344,6 +351,8 @@ _SLOW_M_S = 1e-3
 #: an opening that is to go on is extended by this many policy periods (so it carries to the
 #: next period; not a model constant)
 _KEEP_PERIODS = 2.0
+_HEAR_BLOCK = 256      # normal draws of the hearing generator taken at a time
+
 #: phases in which the hand is meant to be open and still (a closing heard then is a twitch)
 _OPEN_PHASES = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.PROBE, Phase.SWEEP,
                           Phase.WAIT))
@@ -405,6 +414,10 @@ class Policy:
         self._quat = np.array(know.home_quat, float)
         self._grasp_quat = np.array(know.grasp_quat, float)
         self._travel = 0.0
+        self._hear_z = rngs.hearing.standard_normal(_HEAR_BLOCK).tolist()
+        self._hear_i = 0
+        self._heard_gain = self._new_heard_gain()
+        self._heard_v = 0.0
         self._quiet = 0.0
         self._stall_t = -1.0
         self._opening_until = -1.0
@@ -423,6 +436,7 @@ class Policy:
         self._taps = 0
         self._tap_out = False
         self._tap_home = self._target.copy()
+        self._centring = False
         self._t_touch = 0.0
         self._reach_end = -1.0
         self._approach_touched = 0
@@ -453,6 +467,16 @@ class Policy:
         self._new_belief(first=True)
 
     # -- beliefs ----------------------------------------------------------------------------
+    @property
+    def heard_speed_m_s(self) -> float:
+        """The finger speed as the person heard it in the last period (m/s, + closing)."""
+        return self._heard_v
+
+    @property
+    def heard_travel_m(self) -> float:
+        """The closing travel heard since the current closure began (m)."""
+        return self._travel
+
     def felt_position(self, pr: Proprioception) -> np.ndarray:
         """Where the person feels the wrist (proprioception with its error)."""
         return np.asarray(pr.wrist_pos, float) + self._proprio_err
@@ -570,6 +594,7 @@ class Policy:
         """Reach to the pre-grasp point of the current search position."""
         self._taps = 0
         self._touches = []
+        self._centring = False
         g = self._approach_goal()
         pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, self.p.pregrasp_raise_m])
         speed = self.p.reach_speed_m_s if self.n_search == 0 else self.p.explore_speed_m_s
@@ -612,8 +637,22 @@ class Policy:
         self._stall_after = t
         self._stopped_short = False
         self._travel = 0.0
+        self._heard_gain = self._new_heard_gain()
         self.cues.stall = False
         self._enter(Phase.CLOSE, t)
+
+    def _hear_noise(self) -> float:
+        i = self._hear_i
+        if i == _HEAR_BLOCK:
+            self._hear_z = self.rngs.hearing.standard_normal(_HEAR_BLOCK).tolist()
+            i = 0
+        self._hear_i = i + 1
+        return self._hear_z[i]
+
+    def _new_heard_gain(self) -> float:
+        # how fast the motor sounds to this person, this closure: the travel's estimate by ear
+        # (duration × speed) is off by a factor of CV travel_noise
+        return max(0.1, 1.0 + self.p.travel_noise * self._hear_noise())
 
     def _shift_next(self, d_n: float, d_a: float, relative: bool = False) -> None:
         """Make the next search position a shift (lateral d_n, along the approach d_a) of the
@@ -672,14 +711,20 @@ class Policy:
         # the motor's sound stops while flexing: a stall, or the over-grasp reflex easing it off
         # (only once the fingers have moved, and for ``quiet_s``: a brief pause is not a stall)
         closing = self.phase == Phase.CLOSE
-        quiet = pr.stalled or (closing and abs(pr.finger_speed_m_s) < self.p.motor_quiet_m_s)
+        v = pr.finger_speed_m_s
+        if v != 0.0:
+            # the finger speed as heard in the motor's sound: the closure's gain, times a
+            # Weber noise of the sound each period (a silent motor is heard silent)
+            v *= self._heard_gain * (1.0 + self.p.heard_speed_cv * self._hear_noise())
+        self._heard_v = v
+        quiet = pr.stalled or (closing and abs(v) < self.p.motor_quiet_m_s)
         self._quiet = self._quiet + dt if quiet else 0.0
         stopped = ((not closing or self._travel > self.p.moved_m)
                    and self._quiet >= self.p.quiet_s)
         self.cues.update(t, stopped, pr.wrist_force_n)
         done = self._seg_update(t)
-        if pr.finger_speed_m_s > 0:
-            self._travel += pr.finger_speed_m_s * dt      # heard closing (estimated later)
+        if v > 0:
+            self._travel += v * dt                # the closing heard
         clatter = bool(pr.heard_fall) and not self._clatter_heard
         self._clatter_heard = self._clatter_heard or bool(pr.heard_fall)
         felt = tp is not None and tp.felt
@@ -689,7 +734,7 @@ class Policy:
         """The monitors of a hand that does not obey; may send the participant to re-zero.
         Returns (reopen now, keep opening)."""
         t, p, ph = n.t, self.p, self.phase
-        speed = pr.finger_speed_m_s
+        speed = self._heard_v
         idle = ph in _IDLE_PHASES and t - self._last_intent_t > p.intent_settle_s
         self.drift.update(n.dt, idle, ph in _AT_REST_OPEN, speed)
         open_phase = ph in _OPEN_PHASES
@@ -831,11 +876,16 @@ class Policy:
                 if self._approach_touched:
                     self._shift_next(-p.dorsal_shift_m * self._finger_sign(), 0.0, relative=True)
                 self._failed(t)
+        elif self._centring and n.done:
+            self._centring = False
+            self._begin_close(t)          # where the taps put the object between the fingers
         elif not self._tap_out and n.done:
             # the person's number of taps, felt or not (a silent brush is no evidence to a
-            # person whose tactor never vibrated), then close
+            # person whose tactor never vibrated), then centre on what they touched and close
             if self._taps < p.explore_taps:
                 self._tap(t)
+            elif self._centre_on_touches(t):
+                self._centring = True
             else:
                 self._begin_close(t)      # at home: where the approach stopped (or its end)
         elif t - self.t_phase > p.touch_wait_s:
@@ -843,12 +893,41 @@ class Policy:
             self._target = self._tap_home.copy()
             self._begin_close(t)
 
+    def _centre_on_touches(self, t: float) -> bool:
+        """Where the taps touched says where the object is: a tap moves the open hand sideways
+        toward the thumb's side, so the fingers met the object after a felt distance d̂ (the
+        movement's distance as a person feels it, ``tap_distance_cv``); from a good grasp pose
+        they meet it after ``tap_hold_m`` (known from practice). The hand moves by the
+        difference of the mean d̂ (at most the finger reach) before it closes, and the object
+        is believed there. Returns whether it moves."""
+        u = -self._finger_sign() * self._n               # the taps' direction
+        # a touch felt as the tap began (the approach's own contact, the thumb's side) says
+        # nothing of where the fingers meet the object
+        d = [float(np.dot(np.asarray(f) - self._tap_home, u))
+             for f in self._touches[self._approach_touched:]]
+        d = [x for x in d if x > self.p.tap_centre_min_m]
+        if not d:
+            return False
+        g = self.rngs.senses
+        d_hat = [x * (1.0 + self.p.tap_distance_cv * g.standard_normal()) for x in d]
+        reach = self._finger_reach_m()
+        shift = min(reach, max(-reach, self.p.tap_hold_m - sum(d_hat) / len(d_hat)))
+        self.events.append((t, "centre", f"{len(d)} touches at {sum(d) / len(d) * 100:.1f} cm, "
+                                         f"shift {shift * 100:.1f} cm"))
+        if abs(shift) < self.p.tap_centre_min_m:
+            return False
+        # the object is believed where the touches put it: this grasp, and the searches after
+        # it if it fails
+        self.belief = self.belief - shift * u
+        self.where.moved(self._site, -shift * u)
+        self._move(t, self._tap_home - shift * u, self.p.explore_speed_m_s)
+        return True
+
     def _closure_verdict(self, n: Notice) -> str:
         """hold, deeper, shallower, outside or empty: the belief after the closure."""
         p, k, tp = self.p, self.k, n.tp
-        travel_hat = self._travel * (1.0 + p.travel_noise * self.rngs.senses.standard_normal())
         tactor = 0 if not n.felt else (2 if n.side == 2 else 1)
-        self.hand.closure(travel_hat, tactor)
+        self.hand.closure(self._travel, tactor)
         if not self.hand.holds():
             return "outside" if tactor == 2 else "empty"
         if (tactor == 1 and n.side == 1 and self.n_adjust < p.max_adjust
@@ -976,6 +1055,7 @@ class Policy:
                 if self.trusts_cue and not self.hand.vibration_lost() > self.p.criterion:
                     return True
         if self.phase not in (Phase.LIFT, Phase.TRANSPORT):
+            self.hand.forget_load()
             return False
         fz = _wrist_fz(pr)
         if self._load_ref is None:
@@ -985,10 +1065,12 @@ class Policy:
         slow += self.p.period_s / self.p.load_slow_s * (fz - slow)   # the load one is used to
         fast += self.p.period_s / self.p.load_fast_s * (fz - fast)   # what is felt now
         self._load_ref = [slow, fast, t0]
-        # the hand got suddenly lighter (the 100 g object weighs 1 N; wrist_force_n is the
-        # hand's pull on the arm, −z down) by more than the participant notices
-        return (t - t0 > self.p.carry_settle_s
-                and fast - slow > self.p.drop_load_factor * self.cues.p.wrist_force_threshold_n)
+        if t - t0 <= self.p.carry_settle_s:
+            return False
+        # how much lighter the hand feels than a moment ago (wrist_force_n is the hand's pull
+        # on the arm, −z down): evidence that the object's weight is gone
+        sd = self.p.load_sd_frac * self.cues.p.wrist_force_threshold_n
+        return not self.hand.carry_load(fast - slow, self.k.object_weight_n, sd) > self.p.criterion
 
     def _after_drop(self, t: float) -> None:
         """Re-grasp after a drop: the object fell near where the hand is."""
