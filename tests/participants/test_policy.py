@@ -336,3 +336,38 @@ def test_the_finger_speed_is_heard_with_noise_and_a_silent_motor_silent():
     exact = started(heard_speed_cv=0.0, travel_noise=0.0)
     step(exact, 0.0, KNOW.home_pos, 0.0123)
     assert exact.policy.heard_speed_m_s == 0.0123
+
+
+@pytest.mark.parametrize("gap_m", [0.025, 0.039, 0.05])
+def test_the_taps_locate_the_object_and_the_hand_closes_where_they_put_it(gap_m):
+    """Each tap moves the open hand sideways until a push is felt at the wrist; where the hand
+    was when it touched (the felt position less the movement during the percept's delay) says
+    where the object is, and the hand closes where a good grasp would be: moved by
+    ``tap_hold_m`` − the mean touch distance (back when the object was met early, on when late,
+    not at all when as from the good pose). The world: an object ``gap_m`` from the taps'
+    start, pushing back as a stiff spring (4 N/mm)."""
+    p = started(proprio_sd_m=0.0, motor_endpoint_cv=0.0, explore_taps=3, tap_distance_cv=0.0)
+    pp = p.params.policy
+    at, home, out, closing_at, touches = np.asarray(KNOW.home_pos, float), None, None, None, 0
+    for i in range(6000):
+        t = 0.01 * i
+        ph = p.policy.phase
+        if ph == Phase.PROBE and home is None:
+            home = at.copy()
+        if home is not None and out is None and np.linalg.norm(at - home) > 0.002:
+            out = (at - home) / np.linalg.norm(at - home)     # the taps' direction
+        d = float(np.dot(at - home, out)) if out is not None else 0.0
+        push = -4000.0 * max(0.0, d - gap_m) * (out if out is not None else np.zeros(3))
+        a = p.act(Proprioception(t, at, push, 0.0, False), 0.0, 250.0, 0.0, 0.0)
+        at = np.asarray(a.wrist_pos, float)
+        if ph == Phase.CLOSE:
+            closing_at = at
+            break
+    assert closing_at is not None, p.policy.events
+    centre = [e for e in p.policy.events if e[1] == "centre"]
+    moved = float(np.dot(closing_at - home, out))
+    if gap_m > pp.tap_hold_m + pp.tap_push_m:                 # beyond the finger reach
+        assert not centre and moved == pytest.approx(0.0, abs=1e-3)
+        return
+    assert centre, p.policy.events
+    assert moved == pytest.approx(gap_m - pp.tap_hold_m, abs=0.004), centre

@@ -31,6 +31,7 @@ Every constant is a ``[participants]`` config key (docs/participants.md lists th
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, fields
 from enum import IntEnum
 from typing import NamedTuple
@@ -352,6 +353,7 @@ _SLOW_M_S = 1e-3
 #: next period; not a model constant)
 _KEEP_PERIODS = 2.0
 _HEAR_BLOCK = 256      # normal draws of the hearing generator taken at a time
+_PATH_PERIODS = 100    # a tap's recent wrist targets kept (1 s at 10 ms: > any percept delay)
 
 #: phases in which the hand is meant to be open and still (a closing heard then is a twitch)
 _OPEN_PHASES = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.PROBE, Phase.SWEEP,
@@ -436,6 +438,7 @@ class Policy:
         self._taps = 0
         self._tap_out = False
         self._tap_home = self._target.copy()
+        self._probe_path = deque(maxlen=_PATH_PERIODS)
         self._centring = False
         self._t_touch = 0.0
         self._reach_end = -1.0
@@ -842,6 +845,7 @@ class Policy:
         reach — the fingers' palmar face meets an object between fingers and thumb — and back;
         ``explore_taps`` times, then it closes at home."""
         self._taps += 1
+        self._probe_path = deque(maxlen=_PATH_PERIODS)
         if self._taps == 1:
             self._tap_home = self._target.copy()
             self._approach_touched = len(self._touches)
@@ -856,13 +860,22 @@ class Policy:
         t, p = n.t, self.p
         felt_now = n.felt and n.tp.onset_t > self._t_touch      # a new vibration
         touched = felt_now or self.cues.push_t > self._t_touch
+        self._probe_path.append((t, self._target))
         if self._tap_out and n.done and self._reach_end < 0:
             self._reach_end = t         # at the end of the reach: feel for a reaction time
         waited = self._reach_end >= 0 and t - self._reach_end >= self._reaction
         if self._tap_out and (touched or waited):
             # the fingers felt the object (or nothing, all the reach): back to the tap's home
             if touched:
-                self._touches.append(self.felt_position(pr))
+                # where the hand was when it touched: the felt position less the movement
+                # made during the percept's delay (the person knows their own movement)
+                delay = self._reaction if felt_now else self.cues.p.wrist_delay_s
+                then = self._probe_path[0][1]
+                for tq, q in self._probe_path:
+                    if tq > t - delay:
+                        break
+                    then = q
+                self._touches.append(self.felt_position(pr) - (self._target - then))
                 self._stop_here(pr)
             self._tap_out = False
             self._move(t, self._tap_home, p.explore_speed_m_s)
