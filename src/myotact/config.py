@@ -459,6 +459,9 @@ class ParticipantsConfig:
     travel_noise: float = key(0.2, "1", "CV of the finger travel estimated by ear (duration of "
                               "the motor sound × speed): per closure, the gain of the heard "
                               "finger speed is 1 + travel_noise·z (assumption)", lo=0.0, hi=2.0)
+    heard_gain_min: float = key(0.1, "1", "floor of the closure's heard-speed gain "
+                                "1 + travel_noise·z (a motor is never heard as still while it "
+                                "runs; assumption)", lo=0.0, lo_open=True, hi=1.0)
     heard_speed_cv: float = key(0.1, "1", "per policy period, the SD of the heard finger speed "
                                 "÷ the speed (the motor's sound; between the pitch JND of a "
                                 "tone, ≈ 1 %, and the loudness JND of a noise, ≈ 1 dB or 12 %; "
@@ -501,8 +504,10 @@ class ParticipantsConfig:
                             "touches the cylinder after this much sideways motion toward the "
                             "thumb's side (bench measurement 2026-12-18; 3.5 cm 2 cm deeper, "
                             "5.5 cm 2 cm shallower)", lo=0.0, lo_open=True, hi=0.2)
-    tap_centre_min_m: float = key(0.005, "m", "the taps move the hand before closing only by more "
-                                  "than this (assumption)", lo=0.0, hi=0.1)
+    tap_centre_min_m: float = key(0.005, "m", "touches felt within this of a tap's start are left "
+                                  "out of the centring (the approach's own contact or the "
+                                  "thumb's side), and the taps move the hand before closing "
+                                  "only by more than this (assumption)", lo=0.0, hi=0.1)
     tap_push_m: float = key(0.004, "m", "a tap (the open hand moved sideways toward the "
                             "thumb's side) goes this far past the fingers' closing travel onto "
                             "the object, travel_hold_m (assumption)", lo=0.0, hi=0.05)

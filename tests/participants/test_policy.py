@@ -313,11 +313,19 @@ def test_the_load_felt_while_carrying_is_evidence_of_the_hold():
     p0 = hb.closure(0.043, 0)
     assert hb.carry_load(0.0, w, sd) > p0
     assert hb.carry_load(0.5 * w, w, sd) == pytest.approx(p0)
-    once = hb.carry_load(2.0 * w, w, sd)
-    assert once < 0.35 and hb.carry_load(2.0 * w, w, sd) == once
+    once = hb.carry_load(w, w, sd)
+    assert once < p0 and hb.carry_load(w, w, sd) == once
     hb.forget_load()
     assert hb.p_hold == pytest.approx(p0)
     assert hb.carry_load(w, w, 2 * sd) > hb.carry_load(w, w, sd)   # a coarser sense: less news
+    # a clean drop seen through the load percept's filters (50 ms against 0.5 s) peaks at
+    # ≈ 0.72 W: with the central push threshold (1.5 N, σ = load_sd_frac × it) the belief
+    # hardly moves — the 1 N object's loss is seldom felt at the wrist; a fine load sense does
+    sd_central = pp.load_sd_frac * 1.5
+    hb.closure(0.043, 0)
+    logit = lambda q: math.log(q / (1 - q))                             # noqa: E731
+    assert abs(logit(hb.carry_load(0.72 * w, w, sd_central)) - logit(p0)) < 0.15
+    assert hb.carry_load(0.72 * w, w, 0.3) < 0.35
 
 
 def test_the_finger_speed_is_heard_with_noise_and_a_silent_motor_silent():
@@ -330,6 +338,9 @@ def test_the_finger_speed_is_heard_with_noise_and_a_silent_motor_silent():
         at = step(p, 0.01 * i, at, 0.0 if i < 100 else 0.01).wrist_pos
         heard.append(p.policy.heard_speed_m_s)
     assert heard[:100] == [0.0] * 100
+    # the heard travel is the sum of the heard speed (not of the true one)
+    assert p.policy.heard_travel_m == pytest.approx(sum(heard) * 0.01, rel=1e-12)
+    assert p.policy.heard_travel_m != pytest.approx(1.0 * 0.01, rel=1e-3)
     h = np.array(heard[100:]) / 0.01
     cv = p.params.policy.heard_speed_cv
     assert np.std(h) / np.mean(h) == pytest.approx(cv, rel=0.3)
@@ -338,7 +349,7 @@ def test_the_finger_speed_is_heard_with_noise_and_a_silent_motor_silent():
     assert exact.policy.heard_speed_m_s == 0.0123
 
 
-@pytest.mark.parametrize("gap_m", [0.025, 0.039, 0.05])
+@pytest.mark.parametrize("gap_m", [0.025, 0.039, 0.045, 0.05])
 def test_the_taps_locate_the_object_and_the_hand_closes_where_they_put_it(gap_m):
     """Each tap moves the open hand sideways until a push is felt at the wrist; where the hand
     was when it touched (the felt position less the movement during the percept's delay) says
@@ -366,7 +377,7 @@ def test_the_taps_locate_the_object_and_the_hand_closes_where_they_put_it(gap_m)
     assert closing_at is not None, p.policy.events
     centre = [e for e in p.policy.events if e[1] == "centre"]
     moved = float(np.dot(closing_at - home, out))
-    if gap_m > pp.tap_hold_m + pp.tap_push_m:                 # beyond the finger reach
+    if gap_m > pp.travel_hold_m + pp.tap_push_m:              # beyond the finger reach
         assert not centre and moved == pytest.approx(0.0, abs=1e-3)
         return
     assert centre, p.policy.events

@@ -85,7 +85,7 @@ class Geometry:
     finger_length_m: float            # strip length along the finger (base to tip)
     open_aperture_m: float            # fingertip-to-thumb-tip distance of the open hand
     closing_speed_m_s: float          # fingertip speed at full command
-    object_mass_kg: float = 0.1018    # the cylinder's mass (its weight is felt when lifted)
+    object_mass_kg: float             # the cylinder's mass ([bench] object_mass_kg)
 
     def wrist_for_object(self, object_centre) -> np.ndarray:
         """Wrist position (hand in ``hand_quat``) that grasps an upright object whose centre is
@@ -97,8 +97,12 @@ class Geometry:
 
 
 def nominal_geometry(*, closing_speed_m_s: float = 0.30,
-                     object_mass_kg: float = 0.1018) -> Geometry:
-    """The layout from the constants of this module and the hand's shape (no model needed)."""
+                     object_mass_kg: float | None = None) -> Geometry:
+    """The layout from the constants of this module and the hand's shape (no model needed);
+    ``object_mass_kg`` defaults to the config's ``[bench] object_mass_kg``."""
+    if object_mass_kg is None:
+        from myotact.config import BenchConfig
+        object_mass_kg = BenchConfig().object_mass_kg
     shape = HandShape()
     finger_length_m = strip_axis(shape)[2]
     ft, tt = tip_positions(shape, 0.0)

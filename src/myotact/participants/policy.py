@@ -43,6 +43,9 @@ from myotact.participants.observer import HandBelief, Lesson, ObjectBelief
 from myotact.participants.perception import CuePerception, TactorPercept
 from myotact.signals import min_jerk
 
+#: m/s², the bench's gravity (MuJoCo's default): an object's weight is its mass × this
+GRAVITY_M_S2 = 9.81
+
 __all__ = ["TaskKnowledge", "Proprioception", "Action", "PolicyParams", "Policy", "Phase",
            "TrialRngs", "HandBelief", "ObjectBelief", "Notice", "TwitchMonitor", "DriftMonitor",
            "EffortMonitor", "Lesson"]
@@ -75,7 +78,7 @@ class TaskKnowledge:
     object_diameter_m: float = 0.02
     closing_speed_m_s: float = 0.3
     bin_half_width_m: float = 0.016
-    object_weight_n: float = 0.1018 * 9.81
+    object_weight_n: float = math.nan     # felt when lifting it in practice (from_geometry)
 
     @classmethod
     def from_geometry(cls, geo) -> "TaskKnowledge":
@@ -90,7 +93,7 @@ class TaskKnowledge:
                    object_diameter_m=float(geo.object_diameter_m),
                    closing_speed_m_s=float(geo.closing_speed_m_s),
                    bin_half_width_m=0.5 * float(geo.end_bin_size[0]) - float(geo.bin_wall_m),
-                   object_weight_n=9.81 * float(getattr(geo, "object_mass_kg", 0.1018)))
+                   object_weight_n=GRAVITY_M_S2 * float(geo.object_mass_kg))
 
 
 @dataclass(slots=True)
@@ -174,6 +177,7 @@ class PolicyParams:
     hold_prior: float
     travel_noise: float
     heard_speed_cv: float
+    heard_gain_min: float
     travel_hold_m: float
     travel_empty_m: float
     p_vibration_held: float
@@ -353,7 +357,7 @@ _SLOW_M_S = 1e-3
 #: next period; not a model constant)
 _KEEP_PERIODS = 2.0
 _HEAR_BLOCK = 256      # normal draws of the hearing generator taken at a time
-_PATH_PERIODS = 100    # a tap's recent wrist targets kept (1 s at 10 ms: > any percept delay)
+_PATH_S = 1.0          # s: a tap's recent wrist targets kept (longer than any percept delay)
 
 #: phases in which the hand is meant to be open and still (a closing heard then is a twitch)
 _OPEN_PHASES = frozenset((Phase.START, Phase.REACH, Phase.APPROACH, Phase.PROBE, Phase.SWEEP,
@@ -416,6 +420,7 @@ class Policy:
         self._quat = np.array(know.home_quat, float)
         self._grasp_quat = np.array(know.grasp_quat, float)
         self._travel = 0.0
+        self._path_len = max(1, int(round(_PATH_S / params.period_s)))
         self._hear_z = rngs.hearing.standard_normal(_HEAR_BLOCK).tolist()
         self._hear_i = 0
         self._heard_gain = self._new_heard_gain()
@@ -438,7 +443,7 @@ class Policy:
         self._taps = 0
         self._tap_out = False
         self._tap_home = self._target.copy()
-        self._probe_path = deque(maxlen=_PATH_PERIODS)
+        self._probe_path = deque(maxlen=self._path_len)
         self._centring = False
         self._t_touch = 0.0
         self._reach_end = -1.0
@@ -655,7 +660,7 @@ class Policy:
     def _new_heard_gain(self) -> float:
         # how fast the motor sounds to this person, this closure: the travel's estimate by ear
         # (duration × speed) is off by a factor of CV travel_noise
-        return max(0.1, 1.0 + self.p.travel_noise * self._hear_noise())
+        return max(self.p.heard_gain_min, 1.0 + self.p.travel_noise * self._hear_noise())
 
     def _shift_next(self, d_n: float, d_a: float, relative: bool = False) -> None:
         """Make the next search position a shift (lateral d_n, along the approach d_a) of the
@@ -845,7 +850,7 @@ class Policy:
         reach — the fingers' palmar face meets an object between fingers and thumb — and back;
         ``explore_taps`` times, then it closes at home."""
         self._taps += 1
-        self._probe_path = deque(maxlen=_PATH_PERIODS)
+        self._probe_path = deque(maxlen=self._path_len)
         if self._taps == 1:
             self._tap_home = self._target.copy()
             self._approach_touched = len(self._touches)
