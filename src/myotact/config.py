@@ -617,8 +617,9 @@ class ParticipantsConfig:
                              "0.1 s; assumption)", lo=0.0, hi=10.0)
     load_sd_frac: float = key(1.0, "1", "SD of the felt change of the hand's load while "
                               "carrying ÷ the person's push threshold (the threshold at d′ = 1, "
-                              "76 % correct in 2AFC; assumption): the lightening's likelihood of a drop (the object's "
-                              "weight gone) against a hold", lo=0.0, lo_open=True, hi=10.0)
+                              "76 % correct in 2AFC; assumption): the lightening's likelihood "
+                              "of a drop (the object's weight gone) against a hold", lo=0.0,
+                              lo_open=True, hi=10.0)
     short_travel_frac: float = key(0.4, "1", "a stall heard after less than this fraction of "
                                    "travel_hold_m means the hand stopped short (weak or "
                                    "blocked), not a grasp: the person squeezes on, harder "

@@ -850,7 +850,7 @@ class Policy:
         reach — the fingers' palmar face meets an object between fingers and thumb — and back;
         ``explore_taps`` times, then it closes at home."""
         self._taps += 1
-        self._probe_path = deque(maxlen=self._path_len)
+        self._probe_path.clear()
         if self._taps == 1:
             self._tap_home = self._target.copy()
             self._approach_touched = len(self._touches)
