@@ -508,6 +508,16 @@ class ParticipantsConfig:
                                   "out of the centring (the approach's own contact or the "
                                   "thumb's side), and the taps move the hand before closing "
                                   "only by more than this (assumption)", lo=0.0, hi=0.1)
+    sweep_m: float = key(0.0, "m", "a sweep (the open hand moved sideways toward the "
+                         "fingers' side, after taps that located nothing) goes this far from "
+                         "the tap's home; 0: no sweeps (in the paper's bins a sweep meets the "
+                         "bin's wall, docs/participants.md)", lo=0.0, hi=0.3)
+    thumb_width_m: float = key(0.017, "m", "the thumb's width across the grasp (the hand "
+                               "model's thumb pad, 2 × 8.5 mm): the thumb's back meets an "
+                               "object beyond the thumb this much plus its diameter before the "
+                               "good grasp pose", lo=0.0, hi=0.1)
+    finger_width_m: float = key(0.015, "m", "the fingers' width across the grasp (the hand "
+                                "model's finger pads, 2 × 7.5 mm)", lo=0.0, hi=0.1)
     tap_push_m: float = key(0.004, "m", "a tap (the open hand moved sideways toward the "
                             "thumb's side) goes this far past the fingers' closing travel onto "
                             "the object, travel_hold_m (assumption)", lo=0.0, hi=0.05)

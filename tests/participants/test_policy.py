@@ -382,3 +382,71 @@ def test_the_taps_locate_the_object_and_the_hand_closes_where_they_put_it(gap_m)
         return
     assert centre, p.policy.events
     assert moved == pytest.approx(gap_m - pp.tap_hold_m, abs=0.004), centre
+
+
+def _explore(p, obstacle, n=6000, until=Phase.CLOSE, close_travel_m=None):
+    """Run a person's exploration against ``obstacle(at, home, out) → wrist force`` (the taps'
+    home and direction as the test sees them); returns (wrist where ``until`` began, home,
+    out). With ``close_travel_m``, a closure is heard travelling that far, then stalls."""
+    at, home, out, travel = np.asarray(KNOW.home_pos, float), None, None, 0.0
+    for i in range(n):
+        t = 0.01 * i
+        ph = p.policy.phase
+        if ph == Phase.PROBE and home is None:
+            home = at.copy()
+        if home is not None and out is None and np.linalg.norm(at - home) > 0.002:
+            out = (at - home) / np.linalg.norm(at - home)     # the taps' direction
+        if ph == until:
+            return at, home, out
+        v, stalled = 0.0, False
+        if ph == Phase.CLOSE and close_travel_m is not None:
+            v = 0.1 if travel < close_travel_m else 0.0
+            travel += v * 0.01
+            stalled = v == 0.0
+        force = obstacle(at, home, out) if out is not None else np.zeros(3)
+        a = p.act(Proprioception(t, at, force, v, stalled), 0.0, 250.0, 0.0, 0.0)
+        at = np.asarray(a.wrist_pos, float)
+    raise AssertionError(f"{until.name} never began: {p.policy.events}")
+
+
+def test_a_sweep_finds_what_the_taps_did_not_and_the_hand_closes_there():
+    """Taps toward the thumb's side that meet nothing, then a sweep toward the fingers' side
+    (``sweep_m``): the thumb's pad meets an object 2 cm that way; the likelier reading (the
+    object between fingers and thumb, 2 cm nearer the fingers than a good grasp has it) moves
+    the hand 2 cm that way before it closes. With ``sweep_m`` = 0 there is no sweep: the hand
+    closes where the taps began."""
+    gap = 0.02
+
+    def wall_beyond_fingers(at, home, out):
+        d = float(np.dot(home - at, out))          # how far the hand went against the taps
+        return 4000.0 * max(0.0, d - gap) * out
+
+    for sweep_m, expect in ((0.05, gap), (0.0, 0.0)):
+        p = started(proprio_sd_m=0.0, motor_endpoint_cv=0.0, explore_taps=2,
+                    tap_distance_cv=0.0, sweep_m=sweep_m)
+        closing_at, home, out = _explore(p, wall_beyond_fingers)
+        swept = [e for e in p.policy.events if e[1] == "sweep"]
+        assert bool(swept) == (sweep_m > 0), p.policy.events
+        assert float(np.dot(home - closing_at, out)) == pytest.approx(expect, abs=0.004)
+
+
+def test_an_empty_closure_where_the_likelier_reading_put_it_tries_the_other():
+    """A touch early in a tap is the fingers meeting an object near them, or the thumb's back
+    meeting one beyond the thumb. A person unsure where the object is (a wide aim prior) takes
+    the likelier and, when the hand closes there on nothing, tries the other next: beyond the
+    thumb, ``tap_hold_m`` + ``thumb_width_m`` + the object's diameter from the first."""
+    early = 0.008
+
+    def thumb_side(at, home, out):
+        d = float(np.dot(at - home, out))
+        return -4000.0 * max(0.0, d - early) * out
+
+    p = started(proprio_sd_m=0.0, motor_endpoint_cv=0.0, explore_taps=2, tap_distance_cv=0.0,
+                aim_prior_sd_m=0.2, travel_noise=0.01, heard_speed_cv=0.0)
+    _explore(p, thumb_side, until=Phase.BACKOFF, close_travel_m=0.061)
+    verdicts = [e[2] for e in p.policy.events if e[1] == "verdict"]
+    other = [e for e in p.policy.events if e[1] == "other reading"]
+    assert verdicts[-1] == "empty" and other, p.policy.events
+    pp = p.params.policy
+    width = pp.tap_hold_m + pp.thumb_width_m + KNOW.object_diameter_m
+    assert float(other[0][2].split()[0]) / 100 == pytest.approx(-width, abs=1e-3)

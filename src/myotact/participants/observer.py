@@ -24,6 +24,11 @@ def _logit(p: float) -> float:
     return math.log(p / (1.0 - p))
 
 
+def _logistic(x: float) -> float:
+    # 1 / (1 + e^−x), and 0 where e^−x overflows (a belief certain of the contrary)
+    return 0.0 if x < -700.0 else 1.0 / (1.0 + math.exp(-x))
+
+
 class HandBelief:
     """Is the object in the hand? A log-odds belief from the closure's cues.
 
@@ -43,7 +48,7 @@ class HandBelief:
 
     @property
     def p_hold(self) -> float:
-        return 1.0 / (1.0 + math.exp(-(self.log_odds + self.load_llr)))
+        return _logistic(self.log_odds + self.load_llr)
 
     def carry_load(self, lighter_n: float, weight_n: float, sd_n: float) -> float:
         """While carrying: the hand feels ``lighter_n`` (N) lighter than the load one is used
@@ -92,8 +97,7 @@ class HandBelief:
         brought no vibration: the prior, and a silent tactor weighted by its trust (the same
         likelihoods as at a closure: something between the fingers would have vibrated). With
         trust 0 the silence says nothing and the prior stands."""
-        return 1.0 / (1.0 + math.exp(-(_logit(self.p.hold_prior)
-                                       + self.trust * self._llr_tactor(0))))
+        return _logistic(_logit(self.p.hold_prior) + self.trust * self._llr_tactor(0))
 
 
 class ObjectBelief:

@@ -135,7 +135,7 @@ class Phase(IntEnum):
     DONE = 12
     PROBE = 13
     ADJUST = 14
-    SWEEP = 15          # not entered since the taps replaced the sweeps (kept: recorded numbers)
+    SWEEP = 15
 
 
 @dataclass(frozen=True)
@@ -270,6 +270,9 @@ class PolicyParams:
     tap_distance_cv: float
     tap_hold_m: float
     tap_centre_min_m: float
+    sweep_m: float
+    thumb_width_m: float
+    finger_width_m: float
 
     @classmethod
     def from_config(cls, config=None, **draws) -> "PolicyParams":
@@ -445,6 +448,8 @@ class Policy:
         self._tap_home = self._target.copy()
         self._probe_path = deque(maxlen=self._path_len)
         self._centring = False
+        self._sweep_between = params.hold_prior
+        self._alt_shift = None          # the touches' other reading (m, against the taps)
         self._t_touch = 0.0
         self._reach_end = -1.0
         self._approach_touched = 0
@@ -501,6 +506,10 @@ class Policy:
         side = e * (p.bias_lateral_m + dist * math.tan(math.radians(m.normal(0.0,
                                                                               p.sd_lateral_deg))))
         up = e * m.normal(0.0, p.sd_height_m)
+        #: how far off sideways the person knows the object may be (m): the reach's lateral
+        #: error, proprioception and what practice left unknown of the aim
+        self._where_sd_m = math.hypot(e * dist * math.tan(math.radians(p.sd_lateral_deg)),
+                                      p.proprio_sd_m, p.aim_prior_sd_m)
         u = reach[:2] / max(dist, 1e-9)
         u3 = np.array([u[0], u[1], 0.0])
         v3 = np.array([-u[1], u[0], 0.0])
@@ -603,6 +612,7 @@ class Policy:
         self._taps = 0
         self._touches = []
         self._centring = False
+        self._alt_shift = None
         g = self._approach_goal()
         pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, self.p.pregrasp_raise_m])
         speed = self.p.reach_speed_m_s if self.n_search == 0 else self.p.explore_speed_m_s
@@ -861,84 +871,176 @@ class Policy:
                    self.p.explore_speed_m_s)
         self._enter(Phase.PROBE, t)
 
-    def _on_probe(self, n: Notice, pr: Proprioception) -> None:
-        t, p = n.t, self.p
+    def _touch_then(self, pr: Proprioception, felt_now: bool, t: float) -> np.ndarray:
+        """Where the hand was when it touched: the felt position less the movement made
+        during the percept's delay (the person knows their own movement)."""
+        delay = self._reaction if felt_now else self.cues.p.wrist_delay_s
+        then = self._probe_path[0][1]
+        for tq, q in self._probe_path:
+            if tq > t - delay:
+                break
+            then = q
+        return self.felt_position(pr) - (self._target - then)
+
+    def _feel_along(self, n: Notice, pr: Proprioception):
+        """One period of a sideways movement of the open hand (a tap or a sweep) that feels
+        for the object. Returns where the hand touched (or None), and whether the movement is
+        over (a touch, or a reaction time after its end)."""
+        t = n.t
         felt_now = n.felt and n.tp.onset_t > self._t_touch      # a new vibration
         touched = felt_now or self.cues.push_t > self._t_touch
         self._probe_path.append((t, self._target))
-        if self._tap_out and n.done and self._reach_end < 0:
+        if n.done and self._reach_end < 0:
             self._reach_end = t         # at the end of the reach: feel for a reaction time
         waited = self._reach_end >= 0 and t - self._reach_end >= self._reaction
-        if self._tap_out and (touched or waited):
+        if not touched:
+            return None, waited
+        at = self._touch_then(pr, felt_now, t)
+        self._stop_here(pr)
+        return at, True
+
+    def _on_probe(self, n: Notice, pr: Proprioception) -> None:
+        t, p = n.t, self.p
+        if self._tap_out:
+            at, over = self._feel_along(n, pr)
+            if not over:
+                return
             # the fingers felt the object (or nothing, all the reach): back to the tap's home
-            if touched:
-                # where the hand was when it touched: the felt position less the movement
-                # made during the percept's delay (the person knows their own movement)
-                delay = self._reaction if felt_now else self.cues.p.wrist_delay_s
-                then = self._probe_path[0][1]
-                for tq, q in self._probe_path:
-                    if tq > t - delay:
-                        break
-                    then = q
-                self._touches.append(self.felt_position(pr) - (self._target - then))
-                self._stop_here(pr)
+            if at is not None:
+                self._touches.append(at)
             self._tap_out = False
             self._move(t, self._tap_home, p.explore_speed_m_s)
-            if (not touched and self._taps == 1 and self.trusts_cue
+            if (at is None and self._taps == 1 and self.trusts_cue
                     and not self.hand.between_after_silent_tap() > p.criterion):
                 # the first tap's whole finger reach and no vibration, from a tactor trusted:
-                # nothing lies between fingers and thumb here. If a touch stopped the
-                # approach, what it touched is beyond the thumb and the next attempt goes that
-                # way; else the next search position
+                # nothing lies between fingers and thumb here; the object may be beyond the
+                # fingers: sweep that way
                 self.events.append((t, "tap", "nothing between"))
-                if self._approach_touched:
-                    self._shift_next(-p.dorsal_shift_m * self._finger_sign(), 0.0, relative=True)
-                self._failed(t)
+                if p.sweep_m > 0.0:
+                    self._sweep(t, between=False)
+                else:
+                    self._nothing_here(t)
         elif self._centring and n.done:
             self._centring = False
             self._begin_close(t)          # where the taps put the object between the fingers
-        elif not self._tap_out and n.done:
+        elif n.done:
             # the person's number of taps, felt or not (a silent brush is no evidence to a
             # person whose tactor never vibrated), then centre on what they touched and close
             if self._taps < p.explore_taps:
                 self._tap(t)
-            elif self._centre_on_touches(t):
-                self._centring = True
             else:
-                self._begin_close(t)      # at home: where the approach stopped (or its end)
+                moved = self._centre_on_touches(t)
+                if moved is None and p.sweep_m > 0.0:
+                    self._sweep(t, between=True)    # the taps met nothing: sweep the other way
+                elif moved:
+                    self._centring = True
+                else:                     # (or no touch said where, and no sweep)
+                    self._begin_close(t)  # at home: where the approach stopped (or its end)
         elif t - self.t_phase > p.touch_wait_s:
             self._seg = None
             self._target = self._tap_home.copy()
             self._begin_close(t)
 
-    def _centre_on_touches(self, t: float) -> bool:
+    def _sweep(self, t: float, between: bool) -> None:
+        """Haptic exploration the other way (a sweep of the open hand, Lederman & Klatzky
+        1987): from the tap's home toward the fingers' side by ``sweep_m``, feeling for the
+        object with the back of the fingers (it lies beyond them) or, if it may lie between
+        fingers and thumb (``between``), with the thumb's pad."""
+        self._probe_path.clear()
+        #: p(the object lies between fingers and thumb), as the person believes it now
+        self._sweep_between = (self.hand.between_after_silent_tap() if not between
+                               else self.p.hold_prior)
+        self._tap_out = True
+        self._t_touch = t
+        self._reach_end = -1.0
+        self._move(t, self._tap_home + self._finger_sign() * self.p.sweep_m * self._n,
+                   self.p.explore_speed_m_s)
+        self._enter(Phase.SWEEP, t)
+
+    def _on_sweep(self, n: Notice, pr: Proprioception) -> None:
+        t, p = n.t, self.p
+        if self._centring:
+            if n.done:
+                self._centring = False
+                self._begin_close(t)
+            return
+        at, over = self._feel_along(n, pr)
+        if not over and t - self.t_phase <= p.touch_wait_s:
+            return
+        self._tap_out = False
+        u = -self._finger_sign() * self._n               # the taps' direction
+        e = float(np.dot(self._tap_home - at, u)) if at is not None else 0.0
+        if e > p.tap_centre_min_m:
+            # a touch after the hand moved e toward the fingers' side: the thumb's pad on an
+            # object between (it sits e nearer the fingers than a good grasp has it), or the
+            # back of the fingers on one beyond them
+            e_hat = e * (1.0 + p.tap_distance_cv * self.rngs.senses.standard_normal())
+            beyond = e_hat + self.k.object_diameter_m + p.tap_hold_m + p.finger_width_m
+            q = self._sweep_between
+            self.events.append((t, "sweep", f"touch at {e * 100:.1f} cm"))
+            self._centre(t, ((e_hat, q), (beyond, 1.0 - q)))
+        elif self._sweep_between > p.criterion:
+            self._move(t, self._tap_home, p.explore_speed_m_s)   # nothing: close at home
+            self._centring = True
+        else:
+            self._nothing_here(t)      # nothing between the fingers, nothing beyond them
+
+    def _nothing_here(self, t: float) -> None:
+        """Nothing between fingers and thumb here: if a touch stopped the approach, what it
+        touched is beyond the thumb and the next attempt goes that way; else the next search
+        position."""
+        if self._approach_touched:
+            self._shift_next(-self.p.dorsal_shift_m * self._finger_sign(), 0.0, relative=True)
+        self._failed(t)
+
+    def _centre(self, t: float, readings) -> None:
+        """The touches' readings as (shift, prior weight): shifts of the hand against the
+        taps' direction that put the object where a good grasp has it. The likeliest — weight ×
+        a Gaussian of the shift, SD the person's uncertainty of where the object is (their
+        lateral reach error, proprioception, the aim's prior) — is taken: the hand moves by it
+        and closes, and the object is believed there. The runner-up is kept, with its odds
+        against the taken one: tried next if the closure is empty and a miss there
+        (``miss_likelihood``) makes it the likelier."""
+        u = -self._finger_sign() * self._n
+        reach = self.p.sweep_m + self._finger_reach_m()
+        sd = self._where_sd_m
+        scored = sorted(((min(reach, max(-reach, x)), w * math.exp(-0.5 * (x / sd) ** 2))
+                         for x, w in readings), key=lambda r: -r[1])
+        shift, w0 = scored[0]
+        self._alt_shift = None
+        if len(scored) > 1 and w0 > 0.0 and scored[1][1] / w0 > self.p.miss_likelihood:
+            self._alt_shift = scored[1][0] - shift
+        self.belief = self.belief - shift * u
+        self.where.moved(self._site, -shift * u)
+        self._move(t, self._tap_home - shift * u, self.p.explore_speed_m_s)
+        self._centring = True
+
+    def _centre_on_touches(self, t: float):
         """Where the taps touched says where the object is: a tap moves the open hand sideways
         toward the thumb's side, so the fingers met the object after a felt distance d̂ (the
         movement's distance as a person feels it, ``tap_distance_cv``); from a good grasp pose
-        they meet it after ``tap_hold_m`` (known from practice). The hand moves by the
-        difference of the mean d̂ (at most the finger reach) before it closes, and the object
-        is believed there. Returns whether it moves."""
+        they meet it after ``tap_hold_m`` (known from practice). Or the thumb's back met an
+        object beyond the thumb, ``thumb_width_m`` + its diameter past the good pose. Returns
+        None if no touch says where, False if the likelier reading is within
+        ``tap_centre_min_m`` of here, else True (the hand moves there)."""
         u = -self._finger_sign() * self._n               # the taps' direction
-        # a touch felt as the tap began (the approach's own contact, the thumb's side) says
-        # nothing of where the fingers meet the object
+        # a touch felt as the tap began (the approach's own contact) says nothing of where the
+        # fingers meet the object
         d = [float(np.dot(np.asarray(f) - self._tap_home, u))
              for f in self._touches[self._approach_touched:]]
         d = [x for x in d if x > self.p.tap_centre_min_m]
         if not d:
-            return False
+            return None
         g = self.rngs.senses
         d_hat = [x * (1.0 + self.p.tap_distance_cv * g.standard_normal()) for x in d]
-        reach = self._finger_reach_m()
-        shift = min(reach, max(-reach, self.p.tap_hold_m - sum(d_hat) / len(d_hat)))
+        m = sum(d_hat) / len(d_hat)
+        fingers = self.p.tap_hold_m - m
+        thumb = -(m + self.p.thumb_width_m + self.k.object_diameter_m)
         self.events.append((t, "centre", f"{len(d)} touches at {sum(d) / len(d) * 100:.1f} cm, "
-                                         f"shift {shift * 100:.1f} cm"))
-        if abs(shift) < self.p.tap_centre_min_m:
+                                         f"shift {fingers * 100:.1f} cm"))
+        if abs(fingers) < self.p.tap_centre_min_m and abs(fingers) <= abs(thumb):
             return False
-        # the object is believed where the touches put it: this grasp, and the searches after
-        # it if it fails
-        self.belief = self.belief - shift * u
-        self.where.moved(self._site, -shift * u)
-        self._move(t, self._tap_home - shift * u, self.p.explore_speed_m_s)
+        self._centre(t, ((fingers, 1.0), (thumb, 1.0)))
         return True
 
     def _closure_verdict(self, n: Notice) -> str:
@@ -1001,6 +1103,12 @@ class Policy:
                 self._shift_next(p.dorsal_shift_m * self._finger_sign(), 0.0, relative=True)
                 self._open_then_fail(t)
             else:
+                if self._alt_shift is not None:
+                    # closed on nothing where the touches' likelier reading put the object:
+                    # the next attempt goes where their other reading puts it
+                    self.events.append((t, "other reading", f"{self._alt_shift * 100:.1f} cm"))
+                    self._shift_next(self._finger_sign() * self._alt_shift, 0.0, relative=True)
+                    self._alt_shift = None
                 self._open_then_fail(t)
         elif (t - self.t_phase > p.close_give_up_s and self._travel < p.moved_m and not self._held
               and self.rezeros == 0):
@@ -1244,7 +1352,7 @@ class Policy:
 
     _HANDLERS = {
         Phase.START: _on_start, Phase.REACH: _on_reach, Phase.APPROACH: _on_approach,
-        Phase.PROBE: _on_probe, Phase.CLOSE: _on_close, Phase.ADJUST: _on_adjust,
+        Phase.PROBE: _on_probe, Phase.SWEEP: _on_sweep, Phase.CLOSE: _on_close, Phase.ADJUST: _on_adjust,
         Phase.BACKOFF: _on_backoff, Phase.LIFT: _on_carry, Phase.TRANSPORT: _on_carry,
         Phase.LOWER: _on_lower, Phase.OPEN: _on_open, Phase.RETRACT: _on_retract,
         Phase.WAIT: _on_wait, Phase.REZERO: _on_rezero, Phase.DONE: _on_done,
