@@ -505,13 +505,14 @@ class ParticipantsConfig:
                             "thumb's side (bench measurement 2026-12-18; 3.5 cm 2 cm deeper, "
                             "5.5 cm 2 cm shallower)", lo=0.0, lo_open=True, hi=0.2)
     tap_centre_min_m: float = key(0.005, "m", "touches felt within this of a tap's start are left "
-                                  "out of the centring (the approach's own contact or the "
-                                  "thumb's side), and the taps move the hand before closing "
-                                  "only by more than this (assumption)", lo=0.0, hi=0.1)
+                                  "out of the centring (the approach's own contact), and the "
+                                  "taps move the hand before closing only by more than this "
+                                  "(assumption)", lo=0.0, hi=0.1)
     sweep_m: float = key(0.0, "m", "a sweep (the open hand moved sideways toward the "
-                         "fingers' side, after taps that located nothing) goes this far from "
-                         "the tap's home; 0: no sweeps (in the paper's bins a sweep meets the "
-                         "bin's wall, docs/participants.md)", lo=0.0, hi=0.3)
+                         "fingers' side, after taps that located nothing or a first tap that "
+                         "says nothing is between) goes this far from the tap's home; 0: no "
+                         "sweeps (in the paper's bins a sweep meets the bin's wall, "
+                         "docs/participants.md)", lo=0.0, hi=0.3)
     thumb_width_m: float = key(0.017, "m", "the thumb's width across the grasp (the hand "
                                "model's thumb pad, 2 × 8.5 mm): the thumb's back meets an "
                                "object beyond the thumb this much plus its diameter before the "

@@ -384,29 +384,58 @@ def test_the_taps_locate_the_object_and_the_hand_closes_where_they_put_it(gap_m)
     assert moved == pytest.approx(gap_m - pp.tap_hold_m, abs=0.004), centre
 
 
-def _explore(p, obstacle, n=6000, until=Phase.CLOSE, close_travel_m=None):
-    """Run a person's exploration against ``obstacle(at, home, out) → wrist force`` (the taps'
-    home and direction as the test sees them); returns (wrist where ``until`` began, home,
-    out). With ``close_travel_m``, a closure is heard travelling that far, then stalls."""
-    at, home, out, travel = np.asarray(KNOW.home_pos, float), None, None, 0.0
+def _explore(p, obstacle, n=6000, until=Phase.CLOSE, close_travel_m=None, homes=None):
+    """Run a person's exploration against ``obstacle(at, home, out) → wrist force`` (the first
+    tap's home and direction as the test sees them); returns (wrist where ``until`` began,
+    home, out). With ``close_travel_m``, a closure is heard travelling that far, then stalls;
+    ``homes`` collects where each PROBE began; ``until``: a phase, or a test of ``homes``."""
+    at, home, out, travel, last = np.asarray(KNOW.home_pos, float), None, None, 0.0, None
+    opening = False
     for i in range(n):
         t = 0.01 * i
         ph = p.policy.phase
+        if ph == Phase.PROBE and last != Phase.PROBE and homes is not None:
+            homes.append(at.copy())
+        last = ph
         if ph == Phase.PROBE and home is None:
             home = at.copy()
         if home is not None and out is None and np.linalg.norm(at - home) > 0.002:
             out = (at - home) / np.linalg.norm(at - home)     # the taps' direction
-        if ph == until:
+        if (ph == until) if isinstance(until, Phase) else until(homes):
             return at, home, out
         v, stalled = 0.0, False
         if ph == Phase.CLOSE and close_travel_m is not None:
             v = 0.1 if travel < close_travel_m else 0.0
             travel += v * 0.01
             stalled = v == 0.0
+        elif opening and travel > 0.0:                  # the hand opens as it is told
+            v = -0.1
+            travel = max(0.0, travel - 0.001)
         force = obstacle(at, home, out) if out is not None else np.zeros(3)
         a = p.act(Proprioception(t, at, force, v, stalled), 0.0, 250.0, 0.0, 0.0)
         at = np.asarray(a.wrist_pos, float)
+        opening = a.extensor > 0.0
     raise AssertionError(f"{until.name} never began: {p.policy.events}")
+
+
+def _object_at(near, far):
+    """An object whose near face is ``near`` (m) from the first taps' home along the taps'
+    direction (negative: toward the fingers' side) and that is ``far`` − ``near`` thick, as
+    deep as the home ± 2 cm: it pushes back on the hand's part that enters it as a stiff
+    spring (4 N/mm); a hand approaching from behind at another lateral place passes it."""
+    def obstacle(at, home, out):
+        d = float(np.dot(at - home, out))
+        depth = float(np.dot(at - home, np.asarray(KNOW.approach_dir, float)))
+        lo, hi = sorted((near, far))
+        if abs(depth) > 0.02 or not lo < d < hi:
+            return np.zeros(3)
+        return -4000.0 * (d - near) * out
+    return obstacle
+
+
+def _beyond_fingers(gap):
+    # the back of the fingers meets it after the hand moved ``gap`` against the taps
+    return _object_at(-gap, -gap - KNOW.object_diameter_m)
 
 
 def test_a_sweep_finds_what_the_taps_did_not_and_the_hand_closes_there():
@@ -416,37 +445,64 @@ def test_a_sweep_finds_what_the_taps_did_not_and_the_hand_closes_there():
     the hand 2 cm that way before it closes. With ``sweep_m`` = 0 there is no sweep: the hand
     closes where the taps began."""
     gap = 0.02
-
-    def wall_beyond_fingers(at, home, out):
-        d = float(np.dot(home - at, out))          # how far the hand went against the taps
-        return 4000.0 * max(0.0, d - gap) * out
-
     for sweep_m, expect in ((0.05, gap), (0.0, 0.0)):
         p = started(proprio_sd_m=0.0, motor_endpoint_cv=0.0, explore_taps=2,
                     tap_distance_cv=0.0, sweep_m=sweep_m)
-        closing_at, home, out = _explore(p, wall_beyond_fingers)
+        closing_at, home, out = _explore(p, _beyond_fingers(gap))
         swept = [e for e in p.policy.events if e[1] == "sweep"]
         assert bool(swept) == (sweep_m > 0), p.policy.events
         assert float(np.dot(home - closing_at, out)) == pytest.approx(expect, abs=0.004)
 
 
-def test_an_empty_closure_where_the_likelier_reading_put_it_tries_the_other():
+def test_after_nothing_between_a_sweep_reads_a_touch_as_beyond_the_fingers():
+    """A person who trusts the tactor and whose first tap met nothing believes nothing lies
+    between fingers and thumb; the sweep toward the fingers' side touches 2 cm out. Unsure
+    where the object is (a wide aim prior), they read it as the back of the fingers on an object
+    beyond them and, rather than slide the hand through it, back off and approach it anew:
+    the next taps begin that far over (2 cm + the object's diameter + ``tap_hold_m`` +
+    ``finger_width_m``)."""
+    gap = 0.02
+    par = Population().draw("T01", np.random.default_rng(0))
+    pol = dataclasses.replace(par.policy, proprio_sd_m=0.0, motor_endpoint_cv=0.0,
+                              explore_taps=2, tap_distance_cv=0.0, sweep_m=0.05,
+                              aim_prior_sd_m=0.2)
+    p = Participant(dataclasses.replace(par, policy=pol))
+    p.learn_calibration({"lower_flexor": 0.01, "upper_flexor": 0.1, "lower_extensor": 0.01,
+                         "upper_extensor": 0.1})
+    p.cue_experience = [60, 0]                       # every held closure vibrated
+    p.begin_trial(KNOW, np.random.default_rng(1), 0)
+    homes = []
+    _explore(p, _beyond_fingers(gap), until=lambda h: len(h) >= 2, homes=homes)
+    kinds = [e[1] for e in p.policy.events]
+    assert "nothing between" in [e[2] for e in p.policy.events if e[1] == "tap"], kinds
+    assert "sweep" in kinds and "outside" in kinds, p.policy.events
+    first, second = homes[0], homes[1]
+    lateral = np.asarray(KNOW.finger_dir, float)     # from the thumb toward the fingers
+    width = gap + KNOW.object_diameter_m + pol.tap_hold_m + pol.finger_width_m
+    assert float(np.dot(second - first, lateral)) == pytest.approx(width, abs=0.006)
+
+
+@pytest.mark.parametrize("early", [0.008, 0.015])
+def test_an_empty_closure_where_the_likelier_reading_put_it_tries_the_other(early):
     """A touch early in a tap is the fingers meeting an object near them, or the thumb's back
     meeting one beyond the thumb. A person unsure where the object is (a wide aim prior) takes
-    the likelier and, when the hand closes there on nothing, tries the other next: beyond the
-    thumb, ``tap_hold_m`` + ``thumb_width_m`` + the object's diameter from the first."""
-    early = 0.008
+    the likelier and, when the hand closes there on nothing, tries the other next: the next
+    taps begin beyond the thumb, ``early`` + ``thumb_width_m`` + the object's diameter past
+    the first taps' home."""
 
-    def thumb_side(at, home, out):
-        d = float(np.dot(at - home, out))
-        return -4000.0 * max(0.0, d - early) * out
-
+    pp0 = PolicyParams.from_config()
+    thumb_side = _object_at(early, early + pp0.thumb_width_m + 0.5 * KNOW.object_diameter_m)
     p = started(proprio_sd_m=0.0, motor_endpoint_cv=0.0, explore_taps=2, tap_distance_cv=0.0,
                 aim_prior_sd_m=0.2, travel_noise=0.01, heard_speed_cv=0.0)
-    _explore(p, thumb_side, until=Phase.BACKOFF, close_travel_m=0.061)
+    homes = []
+    _, home, out = _explore(p, thumb_side, until=lambda h: len(h) >= 2, close_travel_m=0.061,
+                            homes=homes, n=3000)
     verdicts = [e[2] for e in p.policy.events if e[1] == "verdict"]
     other = [e for e in p.policy.events if e[1] == "other reading"]
-    assert verdicts[-1] == "empty" and other, p.policy.events
+    assert verdicts and verdicts[-1] == "empty" and other, p.policy.events
     pp = p.params.policy
     width = pp.tap_hold_m + pp.thumb_width_m + KNOW.object_diameter_m
     assert float(other[0][2].split()[0]) / 100 == pytest.approx(-width, abs=1e-3)
+    assert len(homes) >= 2, p.policy.events
+    beyond = early + pp.thumb_width_m + KNOW.object_diameter_m
+    assert float(np.dot(homes[1] - homes[0], out)) == pytest.approx(beyond, abs=0.003)

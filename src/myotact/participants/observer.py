@@ -92,6 +92,12 @@ class HandBelief:
     def holds(self) -> bool:
         return self.p_hold > self.p.criterion
 
+    def silent_tap_likelihood(self) -> float:
+        """How much likelier a finger tap's silence is with the object between fingers and thumb
+        than without (the closure's likelihoods of a silent tactor, weighted by trust; 1 with
+        trust 0)."""
+        return math.exp(self.trust * self._llr_tactor(0))
+
     def between_after_silent_tap(self) -> float:
         """p(the object lies between fingers and thumb) after a finger tap whose whole reach
         brought no vibration: the prior, and a silent tactor weighted by its trust (the same

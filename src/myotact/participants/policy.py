@@ -23,7 +23,7 @@ Each period has three stages (:meth:`Policy.step`):
    the participant's calibration map, and the wrist target (min-jerk segments whose endpoints
    carry signal-dependent noise).
 
-Phases: START → REACH → APPROACH → (PROBE: taps that locate the object) → CLOSE → (ADJUST) →
+Phases: START → REACH → APPROACH → (PROBE: taps that locate the object; SWEEP) → CLOSE → (ADJUST) →
 LIFT → TRANSPORT → LOWER → OPEN → RETRACT → WAIT (→ REACH) ; BACKOFF after a failed attempt;
 REZERO can interrupt when drift makes the hand misbehave; DONE when the trial is over.
 Every constant is a ``[participants]`` config key (docs/participants.md lists their sources).
@@ -448,7 +448,8 @@ class Policy:
         self._tap_home = self._target.copy()
         self._probe_path = deque(maxlen=self._path_len)
         self._centring = False
-        self._sweep_between = params.hold_prior
+        self._sweep_between = True
+        self._sweep_after_return = False
         self._alt_shift = None          # the touches' other reading (m, against the taps)
         self._t_touch = 0.0
         self._reach_end = -1.0
@@ -612,6 +613,7 @@ class Policy:
         self._taps = 0
         self._touches = []
         self._centring = False
+        self._sweep_after_return = False
         self._alt_shift = None
         g = self._approach_goal()
         pre = g - self.p.back_off_m * self._a + np.array([0.0, 0.0, self.p.pregrasp_raise_m])
@@ -628,13 +630,14 @@ class Policy:
         self._leg_speed = speed
         self._enter(Phase.REACH, t)
 
-    def _failed(self, t: float, count: bool = True) -> None:
-        """An attempt found nothing: the next search position (or the next likelier site)."""
+    def _failed(self, t: float, count: bool = True, missed: bool = True) -> None:
+        """An attempt found nothing: the next search position (or the next likelier site).
+        ``missed=False``: it found where the object is, out of the hand's reach from here."""
         self.n_attempts += 1
         if count:
             self.boost_until = t + self.p.look_away_boost_s
         self.n_search += 1
-        site = self.where.missed(self._site)
+        site = self.where.missed(self._site) if missed else self._site
         if site != self._site:
             self.events.append((t, "search elsewhere", site))
             self._go_to_site(site)
@@ -904,6 +907,10 @@ class Policy:
         if self._tap_out:
             at, over = self._feel_along(n, pr)
             if not over:
+                if t - self.t_phase > p.touch_wait_s:
+                    self._seg = None                   # a tap that never ends: close at home
+                    self._target = self._tap_home.copy()
+                    self._begin_close(t)
                 return
             # the fingers felt the object (or nothing, all the reach): back to the tap's home
             if at is not None:
@@ -914,12 +921,15 @@ class Policy:
                     and not self.hand.between_after_silent_tap() > p.criterion):
                 # the first tap's whole finger reach and no vibration, from a tactor trusted:
                 # nothing lies between fingers and thumb here; the object may be beyond the
-                # fingers: sweep that way
+                # fingers: back home, then sweep that way
                 self.events.append((t, "tap", "nothing between"))
                 if p.sweep_m > 0.0:
-                    self._sweep(t, between=False)
+                    self._sweep_after_return = True
                 else:
                     self._nothing_here(t)
+        elif self._sweep_after_return and n.done:
+            self._sweep_after_return = False
+            self._sweep(t, between=False)
         elif self._centring and n.done:
             self._centring = False
             self._begin_close(t)          # where the taps put the object between the fingers
@@ -930,7 +940,9 @@ class Policy:
                 self._tap(t)
             else:
                 moved = self._centre_on_touches(t)
-                if moved is None and p.sweep_m > 0.0:
+                if self.phase != Phase.PROBE:
+                    pass                            # it lies out of reach: a new attempt
+                elif moved is None and p.sweep_m > 0.0:
                     self._sweep(t, between=True)    # the taps met nothing: sweep the other way
                 elif moved:
                     self._centring = True
@@ -947,9 +959,7 @@ class Policy:
         object with the back of the fingers (it lies beyond them) or, if it may lie between
         fingers and thumb (``between``), with the thumb's pad."""
         self._probe_path.clear()
-        #: p(the object lies between fingers and thumb), as the person believes it now
-        self._sweep_between = (self.hand.between_after_silent_tap() if not between
-                               else self.p.hold_prior)
+        self._sweep_between = between
         self._tap_out = True
         self._t_touch = t
         self._reach_end = -1.0
@@ -965,7 +975,7 @@ class Policy:
                 self._begin_close(t)
             return
         at, over = self._feel_along(n, pr)
-        if not over and t - self.t_phase <= p.touch_wait_s:
+        if not over:
             return
         self._tap_out = False
         u = -self._finger_sign() * self._n               # the taps' direction
@@ -973,13 +983,14 @@ class Policy:
         if e > p.tap_centre_min_m:
             # a touch after the hand moved e toward the fingers' side: the thumb's pad on an
             # object between (it sits e nearer the fingers than a good grasp has it), or the
-            # back of the fingers on one beyond them
+            # back of the fingers on one beyond them; after a silent tap, the silence weighs
+            # against "between" as much as the tactor is trusted
             e_hat = e * (1.0 + p.tap_distance_cv * self.rngs.senses.standard_normal())
             beyond = e_hat + self.k.object_diameter_m + p.tap_hold_m + p.finger_width_m
-            q = self._sweep_between
+            silence = 1.0 if self._sweep_between else self.hand.silent_tap_likelihood()
             self.events.append((t, "sweep", f"touch at {e * 100:.1f} cm"))
-            self._centre(t, ((e_hat, q), (beyond, 1.0 - q)))
-        elif self._sweep_between > p.criterion:
+            self._centre(t, ((e_hat, silence, True), (beyond, 1.0, False)))
+        elif self._sweep_between:
             self._move(t, self._tap_home, p.explore_speed_m_s)   # nothing: close at home
             self._centring = True
         else:
@@ -994,22 +1005,32 @@ class Policy:
         self._failed(t)
 
     def _centre(self, t: float, readings) -> None:
-        """The touches' readings as (shift, prior weight): shifts of the hand against the
-        taps' direction that put the object where a good grasp has it. The likeliest — weight ×
-        a Gaussian of the shift, SD the person's uncertainty of where the object is (their
-        lateral reach error, proprioception, the aim's prior) — is taken: the hand moves by it
-        and closes, and the object is believed there. The runner-up is kept, with its odds
-        against the taken one: tried next if the closure is empty and a miss there
-        (``miss_likelihood``) makes it the likelier."""
+        """The touches' readings as (shift, likelihood, inside): shifts of the hand against the
+        taps' direction that put the object where a good grasp has it, the likelihood of what
+        else was perceived under each, and whether the object then lies between fingers and
+        thumb. The likeliest — likelihood × a Gaussian of the shift, SD the person's
+        uncertainty of where the object is sideways (their lateral reach error,
+        proprioception, the aim's prior) — is taken. Inside the hand: the hand moves by it and
+        closes, and the object is believed there. Outside: the hand backs off and the next
+        attempt goes there (sliding sideways would push the object). The runner-up is kept,
+        with its odds against the taken one: tried next if the closure is empty and a miss
+        there (``miss_likelihood``) makes it the likelier."""
         u = -self._finger_sign() * self._n
-        reach = self.p.sweep_m + self._finger_reach_m()
         sd = self._where_sd_m
-        scored = sorted(((min(reach, max(-reach, x)), w * math.exp(-0.5 * (x / sd) ** 2))
-                         for x, w in readings), key=lambda r: -r[1])
-        shift, w0 = scored[0]
+        scored = sorted(((x, w * math.exp(-0.5 * (x / sd) ** 2), inside)
+                         for x, w, inside in readings), key=lambda r: -r[1])
+        shift, w0, inside = scored[0]
         self._alt_shift = None
         if len(scored) > 1 and w0 > 0.0 and scored[1][1] / w0 > self.p.miss_likelihood:
             self._alt_shift = scored[1][0] - shift
+        if not inside:
+            self.events.append((t, "outside", f"{shift * 100:.1f} cm"))
+            self._alt_shift = None
+            self._shift_next(self._finger_sign() * shift, 0.0, relative=True)
+            self._failed(t, count=False, missed=False)
+            return
+        reach = self._finger_reach_m()
+        shift = min(reach, max(-reach, shift))
         self.belief = self.belief - shift * u
         self.where.moved(self._site, -shift * u)
         self._move(t, self._tap_home - shift * u, self.p.explore_speed_m_s)
@@ -1022,7 +1043,8 @@ class Policy:
         they meet it after ``tap_hold_m`` (known from practice). Or the thumb's back met an
         object beyond the thumb, ``thumb_width_m`` + its diameter past the good pose. Returns
         None if no touch says where, False if the likelier reading is within
-        ``tap_centre_min_m`` of here, else True (the hand moves there)."""
+        ``tap_centre_min_m`` of here, else True (the hand moves there, or backs off to
+        approach it anew, :meth:`_centre`)."""
         u = -self._finger_sign() * self._n               # the taps' direction
         # a touch felt as the tap began (the approach's own contact) says nothing of where the
         # fingers meet the object
@@ -1040,7 +1062,7 @@ class Policy:
                                          f"shift {fingers * 100:.1f} cm"))
         if abs(fingers) < self.p.tap_centre_min_m and abs(fingers) <= abs(thumb):
             return False
-        self._centre(t, ((fingers, 1.0), (thumb, 1.0)))
+        self._centre(t, ((fingers, 1.0, True), (thumb, 1.0, False)))
         return True
 
     def _closure_verdict(self, n: Notice) -> str:
@@ -1087,6 +1109,8 @@ class Policy:
             self.events.append((t, "verdict", verdict))
             self.grasps.append((t, verdict, np.asarray(pr.wrist_pos, float).copy(), x_hat,
                                 self.hand.p_hold))
+            if verdict != "empty":
+                self._alt_shift = None         # the object was there, or not in reach
             if verdict == "hold":
                 self._grasp_held(n, pr, x_hat)
             elif verdict in ("deeper", "shallower"):
