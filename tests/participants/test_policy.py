@@ -359,22 +359,11 @@ def test_the_taps_locate_the_object_and_the_hand_closes_where_they_put_it(gap_m)
     start, pushing back as a stiff spring (4 N/mm)."""
     p = started(proprio_sd_m=0.0, motor_endpoint_cv=0.0, explore_taps=3, tap_distance_cv=0.0)
     pp = p.params.policy
-    at, home, out, closing_at, touches = np.asarray(KNOW.home_pos, float), None, None, None, 0
-    for i in range(6000):
-        t = 0.01 * i
-        ph = p.policy.phase
-        if ph == Phase.PROBE and home is None:
-            home = at.copy()
-        if home is not None and out is None and np.linalg.norm(at - home) > 0.002:
-            out = (at - home) / np.linalg.norm(at - home)     # the taps' direction
-        d = float(np.dot(at - home, out)) if out is not None else 0.0
-        push = -4000.0 * max(0.0, d - gap_m) * (out if out is not None else np.zeros(3))
-        a = p.act(Proprioception(t, at, push, 0.0, False), 0.0, 250.0, 0.0, 0.0)
-        at = np.asarray(a.wrist_pos, float)
-        if ph == Phase.CLOSE:
-            closing_at = at
-            break
-    assert closing_at is not None, p.policy.events
+
+    def spring(at, home, out):
+        return -4000.0 * max(0.0, float(np.dot(at - home, out)) - gap_m) * out
+
+    closing_at, home, out = _explore(p, spring)
     centre = [e for e in p.policy.events if e[1] == "centre"]
     moved = float(np.dot(closing_at - home, out))
     if gap_m > pp.travel_hold_m + pp.tap_push_m:              # beyond the finger reach

@@ -23,8 +23,8 @@ Each period has three stages (:meth:`Policy.step`):
    the participant's calibration map, and the wrist target (min-jerk segments whose endpoints
    carry signal-dependent noise).
 
-Phases: START → REACH → APPROACH → (PROBE: taps that locate the object; SWEEP) → CLOSE → (ADJUST) →
-LIFT → TRANSPORT → LOWER → OPEN → RETRACT → WAIT (→ REACH) ; BACKOFF after a failed attempt;
+Phases: START → REACH → APPROACH → (PROBE: taps that locate the object; SWEEP) → CLOSE →
+(ADJUST) → LIFT → TRANSPORT → LOWER → OPEN → RETRACT → WAIT (→ REACH) ; BACKOFF after a failed attempt;
 REZERO can interrupt when drift makes the hand misbehave; DONE when the trial is over.
 Every constant is a ``[participants]`` config key (docs/participants.md lists their sources).
 """
@@ -604,6 +604,10 @@ class Policy:
     def _finger_sign(self) -> float:
         return float(np.sign(np.dot(self.k.finger_dir, self._n)) or 1.0)
 
+    def _tap_dir(self) -> np.ndarray:
+        """The taps' direction: sideways, toward the thumb's side."""
+        return -self._finger_sign() * self._n
+
     def _stop_here(self, pr: Proprioception, back: float = 0.0) -> None:
         self._seg = None
         self._target = self.felt_position(pr) - back * self._a
@@ -908,9 +912,7 @@ class Policy:
             at, over = self._feel_along(n, pr)
             if not over:
                 if t - self.t_phase > p.touch_wait_s:
-                    self._seg = None                   # a tap that never ends: close at home
-                    self._target = self._tap_home.copy()
-                    self._begin_close(t)
+                    self._close_at_home(t)             # a tap that never ends
                 return
             # the fingers felt the object (or nothing, all the reach): back to the tap's home
             if at is not None:
@@ -949,9 +951,13 @@ class Policy:
                 else:                     # (or no touch said where, and no sweep)
                     self._begin_close(t)  # at home: where the approach stopped (or its end)
         elif t - self.t_phase > p.touch_wait_s:
-            self._seg = None
-            self._target = self._tap_home.copy()
-            self._begin_close(t)
+            self._close_at_home(t)
+
+    def _close_at_home(self, t: float) -> None:
+        """The exploration took too long: back at the tap's home at once, and close."""
+        self._seg = None
+        self._target = self._tap_home.copy()
+        self._begin_close(t)
 
     def _sweep(self, t: float, between: bool) -> None:
         """Haptic exploration the other way (a sweep of the open hand, Lederman & Klatzky
@@ -978,7 +984,7 @@ class Policy:
         if not over:
             return
         self._tap_out = False
-        u = -self._finger_sign() * self._n               # the taps' direction
+        u = self._tap_dir()
         e = float(np.dot(self._tap_home - at, u)) if at is not None else 0.0
         if e > p.tap_centre_min_m:
             # a touch after the hand moved e toward the fingers' side: the thumb's pad on an
@@ -1015,20 +1021,19 @@ class Policy:
         attempt goes there (sliding sideways would push the object). The runner-up is kept,
         with its odds against the taken one: tried next if the closure is empty and a miss
         there (``miss_likelihood``) makes it the likelier."""
-        u = -self._finger_sign() * self._n
+        u = self._tap_dir()
         sd = self._where_sd_m
         scored = sorted(((x, w * math.exp(-0.5 * (x / sd) ** 2), inside)
                          for x, w, inside in readings), key=lambda r: -r[1])
         shift, w0, inside = scored[0]
         self._alt_shift = None
-        if len(scored) > 1 and w0 > 0.0 and scored[1][1] / w0 > self.p.miss_likelihood:
-            self._alt_shift = scored[1][0] - shift
         if not inside:
             self.events.append((t, "outside", f"{shift * 100:.1f} cm"))
-            self._alt_shift = None
             self._shift_next(self._finger_sign() * shift, 0.0, relative=True)
             self._failed(t, count=False, missed=False)
             return
+        if len(scored) > 1 and w0 > 0.0 and scored[1][1] / w0 > self.p.miss_likelihood:
+            self._alt_shift = scored[1][0] - shift
         reach = self._finger_reach_m()
         shift = min(reach, max(-reach, shift))
         self.belief = self.belief - shift * u
@@ -1045,7 +1050,7 @@ class Policy:
         None if no touch says where, False if the likelier reading is within
         ``tap_centre_min_m`` of here, else True (the hand moves there, or backs off to
         approach it anew, :meth:`_centre`)."""
-        u = -self._finger_sign() * self._n               # the taps' direction
+        u = self._tap_dir()
         # a touch felt as the tap began (the approach's own contact) says nothing of where the
         # fingers meet the object
         d = [float(np.dot(np.asarray(f) - self._tap_home, u))
@@ -1376,7 +1381,8 @@ class Policy:
 
     _HANDLERS = {
         Phase.START: _on_start, Phase.REACH: _on_reach, Phase.APPROACH: _on_approach,
-        Phase.PROBE: _on_probe, Phase.SWEEP: _on_sweep, Phase.CLOSE: _on_close, Phase.ADJUST: _on_adjust,
+        Phase.PROBE: _on_probe, Phase.SWEEP: _on_sweep, Phase.CLOSE: _on_close,
+        Phase.ADJUST: _on_adjust,
         Phase.BACKOFF: _on_backoff, Phase.LIFT: _on_carry, Phase.TRANSPORT: _on_carry,
         Phase.LOWER: _on_lower, Phase.OPEN: _on_open, Phase.RETRACT: _on_retract,
         Phase.WAIT: _on_wait, Phase.REZERO: _on_rezero, Phase.DONE: _on_done,
