@@ -22,8 +22,10 @@ The block call ``synthesise(intent_flexor, intent_extensor, n)`` returns an (n, 
 amplifier output volts. Calling it in chunks gives exactly what it gives in one call with the
 same intents per chunk (all state — filters, activations, drift — is carried). The per-sample
 arithmetic of a block (activation, amplitude, crosstalk, gain, floor, the drift's steps) is
-one compiled call (:func:`_block`, numba); the noise is shaped by scipy 2000 samples at a time,
-the drift's deviates drawn in bulk from its own generator.
+one compiled call (:func:`block_kernel`, numba) on state kept in three small arrays, so that
+compiled code elsewhere (the study's trial loop) can run it too (:meth:`EmgSynth.kernel_args`);
+the noise is shaped by scipy 2000 samples at a time, the drift's deviates drawn in bulk from
+its own generator.
 """
 from __future__ import annotations
 
@@ -34,7 +36,7 @@ import numpy as np
 from numba import njit
 from scipy import signal
 
-__all__ = ["EmgParams", "EmgSynth", "shwedyk_filter"]
+__all__ = ["EmgParams", "EmgSynth", "block_kernel", "shwedyk_filter"]
 
 _FS = 1000.0
 
@@ -84,7 +86,6 @@ class EmgSynth:
         self._rng_src = np.random.default_rng(seeds[0])
         self._rng_base = np.random.default_rng(seeds[1])
         self._rng_drift = np.random.default_rng(seeds[2])
-        self._n_done = 0
         self._bs, self._as = shwedyk_filter(params.f_low_hz, params.f_high_hz, fs)
         self._sos_bp = signal.butter(4, [20.0, 450.0], btype="bandpass", fs=fs, output="sos")
         # shaping + band-pass of the two muscle sources and of the two noise floors
@@ -94,24 +95,82 @@ class EmgSynth:
         w, h = signal.sosfreqz(self._sos_bp, worN=4096, fs=fs)
         _, hs = signal.freqz(self._bs, self._as, worN=w, fs=fs)
         self._bp_gain = 1.0 / np.sqrt(np.sum(np.abs(h * hs) ** 2) / np.sum(np.abs(hs) ** 2))
-        self._act = np.zeros(2)
         self._buf = np.zeros((0, 6))
-        self._bi = 0
         self._mvc = np.array([params.mvc_rms_flexor_v, params.mvc_rms_extensor_v])
         self._mix = np.array([[1.0, params.crosstalk_fx], [params.crosstalk_xf, 1.0]])
-        self._decays: dict = {}
-        self.log_gain = np.zeros(2)
-        self.drift_floor = np.zeros(2)      # fraction of MVC RMS
         self._zdrift = np.zeros((0, 4))
-        self._zi = 0
-        self._cdrift = self._drift_constants()
-        self.t_s = 0.0
+        self._dec = np.zeros((2, 0))
+        # the block kernel's state (S: activations, log gains, floors, clock; I: counters) and
+        # constants (C), in arrays that compiled callers pass on (:func:`block_kernel`)
+        self._S = np.zeros(_S_SIZE)
+        self._I = np.zeros(_I_SIZE, dtype=np.int64)
+        self._C = np.zeros(_C_SIZE)
+        self._C[_MVC:_MVC + 2] = self._mvc
+        self._C[_MIX:_MIX + 4] = self._mix.ravel()
+        self._C[_CG:_CG + 3] = self._drift_constants()
+        self._C[_STEP] = self.DRIFT_STEP
+        self._C[_DT] = self.dt
 
     # -- state ----------------------------------------------------------------------------
     @property
     def activation(self) -> np.ndarray:
         """Current muscle activations (flexor, extensor), 0..1."""
-        return self._act.copy()
+        return self._S[_ACT:_ACT + 2].copy()
+
+    @property
+    def _act(self) -> np.ndarray:
+        return self._S[_ACT:_ACT + 2]
+
+    @_act.setter
+    def _act(self, value) -> None:
+        self._S[_ACT:_ACT + 2] = value
+
+    @property
+    def log_gain(self) -> np.ndarray:
+        """The channels' log gains (a view: the drift's random walk)."""
+        return self._S[_LG:_LG + 2]
+
+    @log_gain.setter
+    def log_gain(self, value) -> None:
+        self._S[_LG:_LG + 2] = value
+
+    @property
+    def drift_floor(self) -> np.ndarray:
+        """The channels' drift floors, fraction of MVC RMS (a view)."""
+        return self._S[_FL:_FL + 2]
+
+    @drift_floor.setter
+    def drift_floor(self, value) -> None:
+        self._S[_FL:_FL + 2] = value
+
+    @property
+    def t_s(self) -> float:
+        """Time synthesised so far, s."""
+        return float(self._S[_T])
+
+    @property
+    def _n_done(self) -> int:
+        return int(self._I[_N_DONE])
+
+    @_n_done.setter
+    def _n_done(self, value: int) -> None:
+        self._I[_N_DONE] = value
+
+    @property
+    def _bi(self) -> int:
+        return int(self._I[_BI])
+
+    @_bi.setter
+    def _bi(self, value: int) -> None:
+        self._I[_BI] = value
+
+    @property
+    def _zi(self) -> int:
+        return int(self._I[_ZI])
+
+    @_zi.setter
+    def _zi(self, value: int) -> None:
+        self._I[_ZI] = value
 
     #: drift is updated on a fixed grid of this many samples (100 ms at 1 kHz)
     DRIFT_STEP = 100
@@ -163,13 +222,30 @@ class EmgSynth:
             self._buf, self._bi = rest, 0
         return self._bi
 
-    def _decay(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """exp(−k·dt/τ) for k = 1 … n, for the onset and the offset time constant."""
-        tab = self._decays.get(n)
-        if tab is None:
-            k = np.arange(1, n + 1) * self.dt
-            tab = self._decays[n] = (np.exp(-k / self.p.tau_on_s), np.exp(-k / self.p.tau_off_s))
-        return tab
+    def _decay(self, n: int) -> np.ndarray:
+        """exp(−k·dt/τ) for k = 1 … (at least) n: row 0 the onset, row 1 the offset time
+        constant (element k − 1 depends only on k: a longer table has the same first n)."""
+        if self._dec.shape[1] < n:
+            k = np.arange(1, max(n, 16) + 1) * self.dt
+            self._dec = np.vstack((np.exp(-k / self.p.tau_on_s), np.exp(-k / self.p.tau_off_s)))
+        return self._dec
+
+    def kernel_args(self, n: int) -> tuple:
+        """For a compiled caller of :func:`block_kernel` that synthesises the next ``n``
+        samples: ``(S, I, C, noise rows, drift deviates, decay table)``, the rows refilled as
+        :meth:`synthesise` would before its block."""
+        dec = self._decay(n)
+        self._noise_rows(n)
+        self._drift_rows(n)
+        return self._S, self._I, self._C, self._buf, self._zdrift, dec
+
+    def rows_ready(self, n: int) -> bool:
+        """True when the next ``n`` samples need no refill of the noise rows, the drift's
+        deviates or the decay table (then :meth:`kernel_args`' arrays are current)."""
+        i = self._I
+        return (i[_BI] + n <= self._buf.shape[0] and n <= self._dec.shape[1]
+                and i[_ZI] + (i[_N_DONE] % self.DRIFT_STEP + n) // self.DRIFT_STEP
+                <= self._zdrift.shape[0])
 
     def synthesise(self, intent_flexor: float, intent_extensor: float, n: int) -> np.ndarray:
         """The next ``n`` samples (V) of (flexor, extensor) electrode output."""
@@ -182,19 +258,7 @@ class EmgSynth:
         out = np.empty((n, 2))
         if n <= 0:
             return out
-        on, off = self._decay(n)
-        act = self._act
-        dec_f = on if u_f >= act[0] else off          # onset faster than offset
-        dec_x = on if u_x >= act[1] else off
-        bi = self._noise_rows(n)
-        zi = self._drift_rows(n)
-        c_g, c_b, c_w = self._cdrift
-        self._n_done, self._zi = _block(out, n, u_f, u_x, act, dec_f, dec_x, self._buf, bi,
-                                        self._mvc, self._mix, self.log_gain, self.drift_floor,
-                                        self._zdrift, zi, self._n_done, self.DRIFT_STEP, c_g,
-                                        c_b, c_w)
-        self._bi = bi + n
-        self.t_s += n * self.dt
+        block_kernel(out, n, u_f, u_x, *self.kernel_args(n))
         return out
 
     def hold(self, intent_flexor: float, intent_extensor: float, duration_s: float,
@@ -206,40 +270,62 @@ class EmgSynth:
         return np.concatenate(out) if out else np.zeros((0, 2))
 
 
-@njit(cache=True, nogil=True)
-def _block(out, n, u_f, u_x, act, dec_f, dec_x, buf, bi, mvc, mix, log_gain, floor, z, zi,
-           n_done, step, c_g, c_b, c_w):
-    """One block of ``n`` samples into ``out``; ``act``, ``log_gain``, ``floor`` updated in place;
-    returns ``(n_done, zi)``.
+# the kernel's state S (float64), counters I (int64) and constants C (float64): offsets
+_ACT, _LG, _FL, _T, _S_SIZE = 0, 2, 4, 6, 7
+_N_DONE, _BI, _ZI, _I_SIZE = 0, 1, 2, 3
+_MVC, _MIX, _CG, _CB, _CW, _STEP, _DT, _C_SIZE = 0, 2, 6, 7, 8, 9, 10, 11
 
-    Per sample and channel: activation ``u + (a0 − u)·exp(−k·dt/τ)`` (``dec``), source
-    ``noise·sqrt(activation)·MVC``, crosstalk ``mix · sources``, then
-    ``electrode·exp(log gain) + noise'·floor·MVC + baseline``. Every ``step`` samples (counted
-    from the synthesiser's start) the drift takes a step with the deviates ``z[zi]``: log gains
-    ``+= c_g·z``, floors ``+= c_b + c_w·z``, clipped to 0…1."""
-    a_f, a_x = act[0], act[1]
+
+@njit(cache=True, nogil=True)
+def block_kernel(out, n, u_f, u_x, S, I, C, buf, z, dec):
+    """One block of ``n`` samples of intents ``u_f``, ``u_x`` (clamped to 0…1 here) into
+    ``out``; the state ``S``, ``I`` updated in place. Returns −1 (nothing done) for an intent
+    that is not finite, else 0. The rows ``buf[I[BI]:]``, ``z[I[ZI]:]`` and the decay table
+    ``dec`` must cover the block (:meth:`EmgSynth.kernel_args`).
+
+    Per sample and channel: activation ``u + (a0 − u)·exp(−k·dt/τ)`` (``dec``: onset when
+    ``u ≥ a0``, else offset), source ``noise·sqrt(activation)·MVC``, crosstalk ``mix ·
+    sources``, then ``electrode·exp(log gain) + noise'·floor·MVC + baseline``. Every ``step``
+    samples (counted from the synthesiser's start) the drift takes a step with the deviates
+    ``z[zi]``: log gains ``+= c_g·z``, floors ``+= c_b + c_w·z``, clipped to 0…1."""
+    if not (math.isfinite(u_f) and math.isfinite(u_x)):
+        return -1
+    u_f = 0.0 if u_f < 0.0 else 1.0 if u_f > 1.0 else u_f
+    u_x = 0.0 if u_x < 0.0 else 1.0 if u_x > 1.0 else u_x
+    a_f, a_x = S[_ACT], S[_ACT + 1]
+    r_f = 0 if u_f >= a_f else 1                   # onset faster than offset
+    r_x = 0 if u_x >= a_x else 1
+    bi, zi, n_done = I[_BI], I[_ZI], I[_N_DONE]
+    step = int(C[_STEP])
+    c_g, c_b, c_w = C[_CG], C[_CB], C[_CW]
+    mvc_f, mvc_x = C[_MVC], C[_MVC + 1]
+    m00, m01, m10, m11 = C[_MIX], C[_MIX + 1], C[_MIX + 2], C[_MIX + 3]
     i = 0
     while i < n:
-        g_f, g_x = math.exp(log_gain[0]), math.exp(log_gain[1])
-        fl_f, fl_x = floor[0] * mvc[0], floor[1] * mvc[1]
+        g_f, g_x = math.exp(S[_LG]), math.exp(S[_LG + 1])
+        fl_f, fl_x = S[_FL] * mvc_f, S[_FL + 1] * mvc_x
         while i < n:
             r = bi + i
-            s_f = buf[r, 0] * math.sqrt(u_f + (a_f - u_f) * dec_f[i]) * mvc[0]
-            s_x = buf[r, 1] * math.sqrt(u_x + (a_x - u_x) * dec_x[i]) * mvc[1]
-            e_f = s_f * mix[0, 0] + s_x * mix[0, 1]
-            e_x = s_f * mix[1, 0] + s_x * mix[1, 1]
+            s_f = buf[r, 0] * math.sqrt(u_f + (a_f - u_f) * dec[r_f, i]) * mvc_f
+            s_x = buf[r, 1] * math.sqrt(u_x + (a_x - u_x) * dec[r_x, i]) * mvc_x
+            e_f = s_f * m00 + s_x * m01
+            e_x = s_f * m10 + s_x * m11
             out[i, 0] = e_f * g_f + buf[r, 2] * fl_f + buf[r, 4]
             out[i, 1] = e_x * g_x + buf[r, 3] * fl_x + buf[r, 5]
             i += 1
             n_done += 1
             if n_done % step == 0:
-                log_gain[0] += c_g * z[zi, 0]
-                log_gain[1] += c_g * z[zi, 1]
+                S[_LG] += c_g * z[zi, 0]
+                S[_LG + 1] += c_g * z[zi, 1]
                 for c in range(2):
-                    f = floor[c] + (c_b + c_w * z[zi, 2 + c])
-                    floor[c] = 0.0 if f < 0.0 else 1.0 if f > 1.0 else f
+                    f = S[_FL + c] + (c_b + c_w * z[zi, 2 + c])
+                    S[_FL + c] = 0.0 if f < 0.0 else 1.0 if f > 1.0 else f
                 zi += 1
                 break
-    act[0] = u_f + (a_f - u_f) * dec_f[n - 1]
-    act[1] = u_x + (a_x - u_x) * dec_x[n - 1]
-    return n_done, zi
+    S[_ACT] = u_f + (a_f - u_f) * dec[r_f, n - 1]
+    S[_ACT + 1] = u_x + (a_x - u_x) * dec[r_x, n - 1]
+    S[_T] += n * C[_DT]
+    I[_BI] = bi + n
+    I[_ZI] = zi
+    I[_N_DONE] = n_done
+    return 0
