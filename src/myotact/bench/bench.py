@@ -235,13 +235,15 @@ class Bench:
         if fab.f_open_n != self._f_open:
             raise BenchError("the fabric stack's open-circuit force differs from the divider's")
         K[[F.OMEGA_MAX, F.TRAVEL, F.WF_MAX]] = (self._omega_max, self._travel, self._wf_max)
+        K[[F.FINGER_LEN, F.VMAX, F.FLOOR_SOUND_Z]] = (self.finger_length_m, self._vmax,
+                                                      self._floor_sound_z)
         K[F.STRIP_COORD:F.STRIP_COORD + n] = self._strip_coord
         J = np.zeros(F.J_SIZE, dtype=np.int64)
         J[[F.I_PRESSURE, F.STRIP0, F.NSTRIP, F.I_FCONTACT, F.PFAIL, F.CFAIL, F.QADR_FINGER,
-           F.PROP_GRIP, F.I_WPOS, F.WELD_ID, F.WELD_ROW, F.EQ_TYPE]] = (
+           F.PROP_GRIP, F.I_WPOS, F.WELD_ID, F.WELD_ROW, F.EQ_TYPE, F.I_FSPEED, F.I_OBJ_Z]] = (
             self._i_pressure, self._strip.start, n, self._i_fcontact, bool(self._pfail),
             bool(self._cfail), self._qadr_finger, bool(self._prop_grip), self._i_wpos,
-            self._weld_id, 0, _EQ)
+            self._weld_id, 0, _EQ, self._i_fspeed, self._i_opos + 2)
         return K, J
 
     def _load_kernel_state(self, *, motor: bool) -> None:

@@ -34,7 +34,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-__all__ = ["volts", "motor", "wrist_free", "wrist_limited", "K_SIZE", "J_SIZE", "MJ_STEP",
+__all__ = ["volts", "motor", "wrist_free", "wrist_limited", "proprio", "wrist_target", "K_SIZE", "J_SIZE", "MJ_STEP",
            "MJ_STEP_ADDRESS", "call_step"]
 
 # float64 constants and state (K)
@@ -42,12 +42,12 @@ __all__ = ["volts", "motor", "wrist_free", "wrist_limited", "K_SIZE", "J_SIZE", 
  TAU_RISE, TAU_FALL, PLAY, CREEP, CREEP_T0,
  FAB_X, FAB_Y, FAB_OUT, FAB_SINCE, FAB_T,
  OMEGA_MAX, TRAVEL, MOTOR, ACT_PREV,
- WF_MAX, WD_LIM) = range(30)
-STRIP_COORD = 32            # K[STRIP_COORD:STRIP_COORD + n_strip]: the strip sites' coordinate s
+ WF_MAX, WD_LIM, FINGER_LEN, VMAX, FLOOR_SOUND_Z) = range(33)
+STRIP_COORD = 34            # K[STRIP_COORD:STRIP_COORD + n_strip]: the strip sites' coordinate s
 # int64 indices and flags (J)
 (I_PRESSURE, STRIP0, NSTRIP, I_FCONTACT, PFAIL, CFAIL, QADR_FINGER, PROP_GRIP, I_WPOS,
- WELD_ID, WELD_ROW, EQ_TYPE) = range(12)
-J_SIZE = 12
+ WELD_ID, WELD_ROW, EQ_TYPE, I_FSPEED, I_OBJ_Z) = range(14)
+J_SIZE = 14
 
 
 def K_SIZE(n_strip: int) -> int:
@@ -236,6 +236,80 @@ def wrist_limited(p0, p1, p2, sd, mocap, efc_force, efc_id, efc_type, nefc, K, J
     mocap[0, 0] = p0
     mocap[0, 1] = p1
     mocap[0, 2] = p2
+
+
+@njit(cache=True, nogil=True)
+def _weld_force(efc_force, efc_id, efc_type, nefc, J):
+    """``Bench.wrist_force``: the weld's three translational rows (its cached first row, else
+    a search that caches the row found); zeros when they are not found."""
+    weld = J[WELD_ID]
+    eq = J[EQ_TYPE]
+    j = J[WELD_ROW]
+    if j + 3 <= nefc and efc_type[j] == eq and efc_id[j] == weld and efc_id[j + 2] == weld:
+        return efc_force[j], efc_force[j + 1], efc_force[j + 2]
+    n = 0
+    r0 = r1 = r2 = 0
+    for r in range(nefc):
+        if efc_type[r] == eq and efc_id[r] == weld:
+            if n == 0:
+                r0 = r
+            elif n == 1:
+                r1 = r
+            elif n == 2:
+                r2 = r
+            n += 1
+    if n < 3:
+        return 0.0, 0.0, 0.0
+    J[WELD_ROW] = r0
+    return efc_force[r0], efc_force[r1], efc_force[r2]
+
+
+@njit(types.void(_A8, _A8, _AI, _A8, _A32, _A32, _I8, _A8, _I8), cache=True, nogil=True)
+def proprio(sd, K, J, efc_force, efc_id, efc_type, nefc, out, o):
+    """``Bench.proprioception``'s values into ``out[o:o + 9]``: the wrist's position (3), the
+    force of the hand on the arm (3, :func:`_weld_force`), the fingers' speed (m/s), stalled
+    (1.0 / 0.0) and the object below the floor-sound height (1.0 / 0.0)."""
+    i = J[I_WPOS]
+    out[o] = sd[i]
+    out[o + 1] = sd[i + 1]
+    out[o + 2] = sd[i + 2]
+    f0, f1, f2 = _weld_force(efc_force, efc_id, efc_type, nefc, J)
+    out[o + 3] = f0
+    out[o + 4] = f1
+    out[o + 5] = f2
+    speed = sd[J[I_FSPEED]] * K[FINGER_LEN]
+    motor = abs(K[MOTOR])
+    out[o + 6] = speed
+    out[o + 7] = 1.0 if motor > 0.05 and abs(speed) < 0.1 * motor * K[VMAX] else 0.0
+    out[o + 8] = 1.0 if sd[J[I_OBJ_Z]] < K[FLOOR_SOUND_Z] else 0.0
+
+
+@njit(types.int64(_A8, _A8, _M8, _M8, _A8, _A32, _A32, _I8, _A8, _AI), cache=True, nogil=True)
+def wrist_target(w, sd, mocap, mquat, efc_force, efc_id, efc_type, nefc, K, J):
+    """``Bench.set_wrist_target`` with the position ``w[0:3]`` and the quaternion ``w[3:7]``:
+    the arm's force limit (:func:`wrist_free`, :func:`wrist_limited`) into ``mocap[0]``, the
+    normalised quaternion into ``mquat[0]``. Returns 0; 1 (nothing written) for a position
+    not within 10 m, 2 for a quaternion that is not finite and non-zero (the position
+    written, as the reference does before it raises)."""
+    p0, p1, p2 = w[0], w[1], w[2]
+    if not (-10.0 < p0 < 10.0 and -10.0 < p1 < 10.0 and -10.0 < p2 < 10.0):
+        return 1
+    if K[WF_MAX] > 0.0:
+        if not wrist_free(p0, p1, p2, sd, mocap, K, J):
+            wrist_limited(p0, p1, p2, sd, mocap, efc_force, efc_id, efc_type, nefc, K, J)
+    else:
+        mocap[0, 0] = p0
+        mocap[0, 1] = p1
+        mocap[0, 2] = p2
+    qw, qx, qy, qz = w[3], w[4], w[5], w[6]
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    if not (n > 1e-9 and math.isfinite(n)):
+        return 2
+    mquat[0, 0] = qw / n
+    mquat[0, 1] = qx / n
+    mquat[0, 2] = qy / n
+    mquat[0, 3] = qz / n
+    return 0
 
 
 def _load_mj_step():

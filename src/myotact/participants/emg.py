@@ -36,7 +36,7 @@ import numpy as np
 from numba import njit
 from scipy import signal
 
-__all__ = ["EmgParams", "EmgSynth", "block_kernel", "shwedyk_filter"]
+__all__ = ["EmgParams", "EmgSynth", "block_kernel", "rows_cover", "shwedyk_filter"]
 
 _FS = 1000.0
 
@@ -234,18 +234,19 @@ class EmgSynth:
         """For a compiled caller of :func:`block_kernel` that synthesises the next ``n``
         samples: ``(S, I, C, noise rows, drift deviates, decay table)``, the rows refilled as
         :meth:`synthesise` would before its block."""
-        dec = self._decay(n)
+        self._decay(n)
         self._noise_rows(n)
         self._drift_rows(n)
-        return self._S, self._I, self._C, self._buf, self._zdrift, dec
+        return self.kernel_arrays()
+
+    def kernel_arrays(self) -> tuple:
+        """``(S, I, C, noise rows, drift deviates, decay table)`` as they are (no refill)."""
+        return self._S, self._I, self._C, self._buf, self._zdrift, self._dec
 
     def rows_ready(self, n: int) -> bool:
         """True when the next ``n`` samples need no refill of the noise rows, the drift's
         deviates or the decay table (then :meth:`kernel_args`' arrays are current)."""
-        i = self._I
-        return (i[_BI] + n <= self._buf.shape[0] and n <= self._dec.shape[1]
-                and i[_ZI] + (i[_N_DONE] % self.DRIFT_STEP + n) // self.DRIFT_STEP
-                <= self._zdrift.shape[0])
+        return rows_cover(n, self._I, self._C, self._buf, self._zdrift, self._dec)
 
     def synthesise(self, intent_flexor: float, intent_extensor: float, n: int) -> np.ndarray:
         """The next ``n`` samples (V) of (flexor, extensor) electrode output."""
@@ -274,6 +275,15 @@ class EmgSynth:
 _ACT, _LG, _FL, _T, _S_SIZE = 0, 2, 4, 6, 7
 _N_DONE, _BI, _ZI, _I_SIZE = 0, 1, 2, 3
 _MVC, _MIX, _CG, _CB, _CW, _STEP, _DT, _C_SIZE = 0, 2, 6, 7, 8, 9, 10, 11
+
+
+@njit(cache=True, nogil=True)
+def rows_cover(n, I, C, buf, z, dec):
+    """True when the rows ``buf[I[BI]:]``, ``z[I[ZI]:]`` and the decay table ``dec`` cover a
+    block of ``n`` samples (:func:`block_kernel` may run)."""
+    step = int(C[_STEP])
+    return (I[_BI] + n <= buf.shape[0] and n <= dec.shape[1]
+            and I[_ZI] + (I[_N_DONE] % step + n) // step <= z.shape[0])
 
 
 @njit(cache=True, nogil=True)

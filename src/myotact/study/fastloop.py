@@ -28,10 +28,11 @@ from numba import njit
 
 from myotact.bench import fast as _bf
 from myotact.control import fast as _cf
+from myotact.participants import emg as _em
 from myotact.signals import TICK_S
 from myotact.study.scoring import SCORE_LIFTED, SCORE_NEAR, SCORE_PLACED, TrialScorer
 
-__all__ = ["AVAILABLE", "REC_FIELDS", "CompiledTicks", "SensorTap", "run_ticks",
+__all__ = ["AVAILABLE", "REC_FIELDS", "CompiledTicks", "SensorTap", "run_ticks", "run_period", "sense",
            "scorer_arrays", "scorer_result", "tactor_window"]
 
 #: the per-tick float records, rows of one (len(REC_FIELDS), n) array, in this order
@@ -266,6 +267,45 @@ def run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn,
     return k, kn, t, 0
 
 
+#: ``run_period`` statuses beyond ``run_ticks``' (nothing of the period run)
+NEED_NOISE, NEED_ROWS, BAD_TARGET, BAD_INTENT = -10, -11, -12, -13
+
+
+@njit(cache=True, nogil=True)
+def sense(rec, k0, k, sd, K, J, efc_force, efc_id, efc_type, nefc, out):
+    """What the participant perceives at tick ``k``, into ``out``: the tactor window of ticks
+    ``k0`` … ``k − 1`` (:func:`tactor_window`, ``out[0:4]``) and the bench's proprioception
+    (:func:`myotact.bench.fast.proprio`, ``out[4:13]``)."""
+    out[0], out[1], out[2], out[3] = tactor_window(rec, k0, k)
+    _bf.proprio(sd, K, J, efc_force, efc_id, efc_type, nefc, out, 4)
+
+
+@njit(cache=True, nogil=True)
+def run_period(step, k, n, n_emg, wt, u_f, u_x, ES, EI, EC, ebuf, ez, edec, emg, mocap, mquat,
+               efc_force, efc_id, efc_type, nefc, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise,
+               kn, K, J, F, I, ctrl, act, qpos, rec, side, fast, slow, rows, i_opos, i_p, strip,
+               G, S, RN, RO):
+    """One policy period after the decision: the wrist target ``wt`` (position, quaternion:
+    :func:`myotact.bench.fast.wrist_target`), the period's sEMG of the intents ``u_f``, ``u_x``
+    (``n_emg`` ≥ ``n`` samples: :func:`myotact.participants.emg.block_kernel` into ``emg``),
+    then :func:`run_ticks` of ``n`` ticks. Returns what ``run_ticks`` returns, or — with nothing done — ``NEED_NOISE``
+    (the bench's noise block ends within the period), ``NEED_ROWS`` (the synthesiser's rows
+    do not cover it), ``BAD_TARGET`` or ``BAD_INTENT`` (the caller runs the Python steps,
+    which refill, or raise the reference's error)."""
+    if kn + n > noise.shape[0] // 2:
+        return k, kn, t, NEED_NOISE
+    if not _em.rows_cover(n_emg, EI, EC, ebuf, ez, edec):
+        return k, kn, t, NEED_ROWS
+    if not (math.isfinite(u_f) and math.isfinite(u_x)):
+        return k, kn, t, BAD_INTENT
+    if _bf.wrist_target(wt, sd, mocap, mquat, efc_force, efc_id, efc_type, nefc, K, J) != 0:
+        return k, kn, t, BAD_TARGET
+    _em.block_kernel(emg, n_emg, u_f, u_x, ES, EI, EC, ebuf, ez, edec)
+    return run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn, K, J, F,
+                     I, ctrl, act, qpos, rec, side, fast, slow, rows, i_opos, i_p, strip, G, S,
+                     RN, RO)
+
+
 class SensorTap:
     """Fast per-tick access to the bench's motion capture and true sensor forces (recording and
     scoring only): one copy of MuJoCo's sensordata per tick, decoded after the trial."""
@@ -314,6 +354,13 @@ class CompiledTicks:
         self.state = (bench._K, bench._J, controller._F, controller._I, d.ctrl, d.act, d.qpos,
                       rec, side, fast, slow, rows, tap.i_opos, tap.i_pressure, tap.strip,
                       self.G, self.S, self.RN, self.RO)
+        # the fused period (sense, period)
+        self.rec, self.sd, self.K, self.J = rec, d.sensordata, bench._K, bench._J
+        self._mocap, self._mquat = d.mocap_pos, d.mocap_quat
+        self._out = np.zeros(13)
+        self._wt = np.zeros(7)
+        self._emg = np.zeros((0, 2))
+        self._efc = None
 
     def run(self, k: int, n: int, block) -> tuple[int, bool]:
         """Ticks ``k`` … ``k + n − 1`` with the sEMG ``block`` (n, 2); ``(next k, success)``."""
@@ -324,20 +371,66 @@ class CompiledTicks:
             noise, kn, m = b._noise_span(n - i)
             k1, kn, t1, status = run_ticks(_bf.MJ_STEP_ADDRESS, k, m, block[i:i + m], d.time,
                                            self.dt, *self.args, noise, kn, *self.state)
-            b._k = kn
-            b._motor = float(b._K[MOTOR_K])
             i += k1 - k
-            k = k1
-            if d.time != t1:
-                raise RuntimeError(f"the compiled trial loop's clock {t1!r} s differs from "
-                                   f"MuJoCo's {d.time!r} s (an integrator that does not add "
-                                   "opt.timestep per step?)")
-            if status < 0:
-                raise ValueError("object_quat: expected a non-zero unit quaternion (w, x, y, z)"
-                                 f" at t = {d.time:.3f} s")
-            if status == 1:
+            k, success = self._after(k1, kn, t1, status)
+            if success:
                 return k, True
         return k, False
+
+    def sense(self, k0: int, k: int) -> np.ndarray:
+        """The percepts at tick ``k`` (:func:`sense`): ``[tactor amp, hz, min env, max env,
+        wrist x, y, z, wrist force x, y, z, finger speed, stalled, fell]`` (a reused array).
+        The constraint arrays read here serve the next :meth:`period`."""
+        d = self.data
+        self._efc = efc = (d.efc_force, d.efc_id, d.efc_type, d.nefc)
+        sense(self.rec, k0, k, self.sd, self.K, self.J, *efc, self._out)
+        return self._out
+
+    def period(self, k: int, n: int, action, synth, n_emg: int) -> tuple[int, bool]:
+        """After :meth:`sense` and the decision ``action`` (an ``Action``), the period's
+        ``n`` ticks: the wrist target, ``n_emg`` ≥ ``n`` samples of the sEMG of ``synth`` (an
+        ``EmgSynth``; a trial's last period may run fewer ticks than its block) and the ticks,
+        in one compiled call (:func:`run_period`); ``(next k, success)``. Where that call
+        cannot run (a new noise block within the period, a target or intent the reference
+        rejects), the reference's steps: ``set_wrist_target``, ``synthesise``, :meth:`run`."""
+        efc, self._efc = self._efc, None
+        if efc is None:
+            raise RuntimeError("CompiledTicks.period without sense() in this period")
+        if not n_emg >= n:
+            raise ValueError(f"n_emg = {n_emg}: expected at least the period's {n} ticks")
+        if self._emg.shape[0] < n_emg:
+            self._emg = np.zeros((n_emg, 2))
+        wt = self._wt
+        wt[0:3] = action.wrist_pos
+        wt[3:7] = action.wrist_quat
+        u_f, u_x = action.flexor, action.extensor
+        d = self.data
+        eargs = synth.kernel_arrays()      # current: a refill rebinds the synthesiser's rows
+        while True:
+            k1, kn, t1, st = run_period(_bf.MJ_STEP_ADDRESS, k, n, n_emg, wt, u_f, u_x, *eargs,
+                                        self._emg, self._mocap, self._mquat, *efc, d.time,
+                                        self.dt, *self.args, self.bench._noise_a, self.bench._k,
+                                        *self.state)
+            if st != NEED_ROWS:
+                break
+            eargs = synth.kernel_args(n_emg)
+        if st <= NEED_NOISE:
+            self.bench.set_wrist_target(action.wrist_pos, action.wrist_quat)
+            return self.run(k, n, synth.synthesise(u_f, u_x, n_emg))
+        return self._after(k1, kn, t1, st)
+
+    def _after(self, k1: int, kn: int, t1: float, status: int) -> tuple[int, bool]:
+        b, d = self.bench, self.data
+        b._k = kn
+        b._motor = float(b._K[MOTOR_K])
+        if d.time != t1:
+            raise RuntimeError(f"the compiled trial loop's clock {t1!r} s differs from "
+                               f"MuJoCo's {d.time!r} s (an integrator that does not add "
+                               "opt.timestep per step?)")
+        if status < 0:
+            raise ValueError("object_quat: expected a non-zero unit quaternion (w, x, y, z)"
+                             f" at t = {d.time:.3f} s")
+        return k1, status == 1
 
     def finish(self) -> None:
         """The scorer's state back into the :class:`TrialScorer`."""

@@ -23,6 +23,8 @@ from myotact.control import CalibrationError, EnvelopeFilter, TactorSynth, calib
 from myotact.control.fast import FastController
 from myotact.devices.bench import BenchDevice
 from myotact.study import fastloop
+from myotact.participants import Participant
+from myotact.participants.emg import EmgSynth
 from myotact.participants.policy import Phase, Proprioception, TaskKnowledge
 from myotact.signals import TICK_S
 from myotact.study.scoring import ScoringGeometry, TrialScorer
@@ -172,7 +174,29 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
     compiled = (fastloop.AVAILABLE and type(controller) is FastController and bench.compiled)
     if compiled:
         loop = fastloop.CompiledTicks(bench, controller, scorer, rec, side, fast, slow, rows, tap, near)
-    while k < n_max:
+    # the fused period: percepts in one compiled call, then target, sEMG and ticks in another
+    fused = (compiled and isinstance(getattr(participant, "emg", None), EmgSynth)
+             and getattr(type(participant), "emg_block", None) is Participant.emg_block)
+    synth = participant.emg if fused else None
+    while fused and k < n_max:
+        t = k * TICK_S
+        o = loop.sense(max(0, k - period), k)
+        v = o.tolist()
+        pr = Proprioception(t, o[4:7].copy(), o[7:10].copy(), v[10], v[11] != 0.0, v[12] != 0.0)
+        act = participant.act(pr, v[0], v[1], v[2], v[3], trial_over=False)
+        gaze_now = act.gaze_on_target
+        phases.append((t, int(policy.phase)))
+        if act.rezero and k >= 2000:
+            env = EnvelopeFilter(cfg).process(np.column_stack(
+                (emg_f[k - 2000:k], emg_x[k - 2000:k])))[1000:]
+            controller.rezero(env)
+            rezeros += 1
+        k0 = k
+        k, success = loop.period(k, min(period, n_max - k), act, synth, period)
+        gaze[k0:k] = gaze_now
+        if success:
+            break
+    while not fused and k < n_max:
         t = k * TICK_S
         if k % period == 0:
             a_amp, a_hz, e_lo, e_hi = fastloop.tactor_window(rec, max(0, k - period), k)
