@@ -236,3 +236,58 @@ def test_a_simulated_participants_trial_is_the_same_on_either_bench():
         assert np.array_equal(a.signals[name], b.signals[name], equal_nan=True), name
     assert np.array_equal(sa, sb)
     assert a.signals["pressure"].max() > 0.5        # the participant grasped the object
+
+
+def _kernel_percepts(b: Bench):
+    """Bench.proprioception's values through :func:`kernels.proprio` (the fused trial loop's)."""
+    d, out = b.data, np.zeros(9)
+    kernels.proprio(d.sensordata, b._K, b._J, d.efc_force, d.efc_id, d.efc_type, d.nefc, out, 0)
+    return out
+
+
+@pytest.mark.parametrize("wrist_force_max_n", [None, 0.0])
+def test_the_proprioception_and_target_kernels_are_the_reference_methods(wrist_force_max_n):
+    """Along the grasp, lift, push and opening, every 10 ticks: the proprio kernel reads what
+    ``Bench.proprioception`` returns (wrist, weld force, finger speed, stall, fall), and the
+    wrist-target kernel on the compiled twin writes what ``set_wrist_target`` writes on the
+    reference (the arm's limit active while pushing into the plate)."""
+    cfg = Config.default()
+    if wrist_force_max_n is not None:
+        cfg = cfg.replace(bench={"wrist_force_max_n": wrist_force_max_n})
+    ref, fast = twins(cfg)
+    path, emg = script(ref)
+    quat = np.array([0.9, 0.1, -0.2, 0.3])             # not unit: normalised by both
+    dev_r, dev_f = BenchDevice(ref, None), BenchDevice(fast, None)
+    dev_r.push_emg(emg)
+    dev_f.push_emg(emg)
+    c_r, c_f = FastController(cfg, "tactile"), FastController(cfg, "tactile")
+    stalled = force = 0
+    wt = np.zeros(7)
+    for k, p in enumerate(path.tolist()):
+        if k % 10 == 0:
+            pr = fast.proprioception()
+            v = _kernel_percepts(fast)
+            assert v.tolist() == [*pr.wrist_pos.tolist(), *pr.wrist_force_n.tolist(),
+                                  pr.finger_speed_m_s, float(pr.stalled),
+                                  float(pr.object_fell)], k
+            stalled += pr.stalled
+            force += np.linalg.norm(pr.wrist_force_n) > 5.0
+            ref.set_wrist_target(p, quat)
+            wt[:3], wt[3:] = p, quat
+            d = fast.data
+            assert kernels.wrist_target(wt, d.sensordata, d.mocap_pos, d.mocap_quat, d.efc_force,
+                                        d.efc_id, d.efc_type, d.nefc, fast._K, fast._J) == 0
+            assert np.array_equal(ref.data.mocap_pos, fast.data.mocap_pos), k
+            assert np.array_equal(ref.data.mocap_quat, fast.data.mocap_quat), k
+        for b, dev, c in ((ref, dev_r, c_r), (fast, dev_f, c_f)):
+            dev.write(c.step(dev.read()))
+    assert_same_physics(ref, fast, "targets by the kernel")
+    assert stalled > 5 and force > 5                   # the grasp stalled, the push was felt
+    d = fast.data
+    for bad, code in (([math.nan, 0.0, 0.3, 1.0, 0.0, 0.0, 0.0], 1),
+                      ([0.0, 11.0, 0.3, 1.0, 0.0, 0.0, 0.0], 1),
+                      ([0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0], 2),
+                      ([0.0, 0.0, 0.3, math.inf, 0.0, 0.0, 0.0], 2)):
+        assert kernels.wrist_target(np.array(bad), d.sensordata, d.mocap_pos, d.mocap_quat,
+                                    d.efc_force, d.efc_id, d.efc_type, d.nefc, fast._K,
+                                    fast._J) == code

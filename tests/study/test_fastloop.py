@@ -130,3 +130,56 @@ def test_without_the_shared_library_the_python_loop_runs_the_same_trial(monkeypa
     (b,), _ = _trials(0, 3, True, [0], 4.0)
     assert not calls
     _assert_identical(a, b)
+
+
+def test_a_limit_inside_a_period_leaves_the_synthesiser_as_the_reference_does():
+    """The fused period (fastloop.run_period) synthesises the whole period's sEMG block, as the
+    reference's ``emg_block(period)`` does, and runs the ticks left: after a trial of 4.505 s
+    the participant's synthesiser is in the reference's state, and so the next trial (which
+    crosses the bench's noise block) is the reference's trial."""
+    pa, ba, ca = _setup(0, 3, False)
+    pb, bb, cb = _setup(0, 3, True)
+    calls = []
+    run = fastloop.CompiledTicks.period
+
+    def counted(self, *a):
+        calls.append(1)
+        return run(self, *a)
+    fastloop.CompiledTicks.period = counted
+    try:
+        for r, lim in ((0, 4.505), (1, 5.0)):
+            a = run_trial(pa, ba, ca, limit_s=lim, rng=np.random.default_rng(r))
+            b = run_trial(pb, bb, cb, limit_s=lim, rng=np.random.default_rng(r))
+            _assert_identical(a, b)
+            assert np.array_equal(pa.emg._S, pb.emg._S) and np.array_equal(pa.emg._I, pb.emg._I)
+    finally:
+        fastloop.CompiledTicks.period = run
+    assert len(calls) >= 950                         # the compiled trials took the fused period
+
+
+@pytest.mark.parametrize("bad", ["target", "quaternion", "intent"])
+def test_a_bad_action_raises_the_reference_error(bad):
+    """An action the bench or the synthesiser rejects: the fused period runs nothing of it and
+    the reference's own steps raise their error (the same message on either path)."""
+    messages = []
+    for compiled in (False, True):
+        p, bench, ctrl = _setup(0, 3, compiled)
+        act = p.act
+
+        def broken(*a, _act=act, **k):
+            out = _act(*a, **k)
+            if a[0].t >= 0.5:
+                if bad == "target":
+                    out.wrist_pos = out.wrist_pos + np.array([np.nan, 0.0, 0.0])
+                elif bad == "quaternion":
+                    out.wrist_quat = np.zeros(4)
+                else:
+                    out.flexor = math.inf
+            return out
+        p.act = broken
+        with pytest.raises(ValueError) as e:
+            run_trial(p, bench, ctrl, limit_s=2.0, rng=np.random.default_rng(0))
+        messages.append(str(e.value))
+    assert messages[0] == messages[1]
+    assert {"target": "wrist target position", "quaternion": "quaternion",
+            "intent": "not finite"}[bad] in messages[0]
