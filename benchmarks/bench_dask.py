@@ -30,6 +30,7 @@ phases (shorter sessions of the same trial loop).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import platform
 import resource
@@ -41,6 +42,7 @@ from pathlib import Path
 
 from myotact.config import Config
 from myotact.pipelines.study import run_study
+from myotact.study.runner import dask_client
 
 
 def cpu_s() -> float:
@@ -72,7 +74,9 @@ def main() -> None:
           f"{platform.python_version()}; load average at start {os.getloadavg()}")
     print(f"study: {args.participants} participants × {args.trials} trials, seed {args.seed}, "
           "default config")
-    ways = (("inline", dict(engine="inline")), ("dask-1", dict(workers=1)),
+    # one local worker runs in this process (runner.session_client): the 1-worker cluster is
+    # built here and given as a scheduler
+    ways = (("inline", dict(engine="inline")), ("dask-1", dict(cluster=1)),
             ("dask-2", dict(workers=2)))
     walls: dict[str, list[float]] = {k: [] for k, _ in ways}
     cpus: dict[str, list[float]] = {k: [] for k, _ in ways}
@@ -83,9 +87,13 @@ def main() -> None:
             for name, kw in ways:
                 out = root / f"{name}-{r}"
                 t0, c0 = time.perf_counter(), cpu_s()
-                run = run_study(out, participants=args.participants, trials=args.trials,
-                                seed=args.seed, config=cfg, progress=False, permutations=0,
-                                report=False, **kw)
+                with contextlib.ExitStack() as stack:
+                    if "cluster" in kw:
+                        client = stack.enter_context(dask_client(kw["cluster"]))
+                        kw = dict(scheduler=client.scheduler.address)
+                    run = run_study(out, participants=args.participants, trials=args.trials,
+                                    seed=args.seed, config=cfg, progress=False,
+                                    permutations=0, report=False, **kw)
                 walls[name].append(time.perf_counter() - t0)
                 cpus[name].append(cpu_s() - c0)
                 tables.setdefault(name, (out / "trials.csv").read_text())
@@ -99,7 +107,6 @@ def main() -> None:
             print(f"{k:<7} {w:7.1f} s wall: {args.participants / w * 60:.2f} sessions/min")
         print(f"overhead of Dask (1 worker vs inline): {med['dask-1'] / med['inline'] - 1:+.1%}")
         print(f"speed-up with 2 workers: {med['dask-1'] / med['dask-2']:.2f}×")
-        from myotact.study.runner import dask_client
         t0 = time.perf_counter()
         with dask_client(1) as client:
             client.submit(sum, [1, 2]).result()

@@ -743,7 +743,8 @@ class StudyConfig:
                                   lo=0.0, hi=36000.0)
     practice_blind_successes: int = key(2, "1", "practice without vision ends early after this "
                                         "many successes", lo=0, hi=100)
-    workers: int = key(0, "1", "worker processes of `myotact study`; 0 = all cores", lo=0, hi=1024)
+    workers: int = key(0, "1", "worker processes of `myotact study`; 0 = all cores, 1 = the "
+                       "command's own process", lo=0, hi=1024)
     compiled_controller: bool = key(True, "-", "the simulated closed loop runs the compiled "
                                     "controller tick (myotact.control.fast, numba; bit-identical "
                                     "to the reference Controller, tested); false = the reference")

@@ -1,5 +1,6 @@
 """The study runner end to end on a tiny study: deterministic for any worker count, resumable
 after a kill with the same results, CLI errors. Needs the bench and the participants."""
+import contextlib
 import os
 import signal
 import subprocess
@@ -365,3 +366,25 @@ def test_session_protocol_phases_and_failed_sensors(tmp_path):
         assert (arr["pressure"] == 0.0).all()               # the dead sensor
     assert all(math.isnan(m["fast_slip_rate"]) for m in session_metrics(r))
     assert r.meta["model_xml"].lstrip().startswith("<")
+
+
+def test_one_local_worker_runs_the_sessions_in_this_process(monkeypatch):
+    """``workers`` 1 (or 0 on a 1-core machine) starts no cluster: run_jobs gets None."""
+    from myotact.study import runner
+    with runner.session_client(1) as client:
+        assert client is None
+    monkeypatch.setattr(runner, "default_workers", lambda: 1)
+    with runner.session_client(0) as client:
+        assert client is None
+    started = []
+
+    @contextlib.contextmanager
+    def cluster(workers, scheduler):        # what a cluster is asked for (none is started)
+        started.append((workers, scheduler))
+        yield "client"
+    monkeypatch.setattr(runner, "dask_client", cluster)
+    with runner.session_client(1, "tcp://127.0.0.1:1") as client:
+        assert client == "client"
+    with runner.session_client(2) as client:
+        assert client == "client"
+    assert started == [(1, "tcp://127.0.0.1:1"), (2, None)]

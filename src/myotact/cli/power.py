@@ -20,7 +20,8 @@ import click
               help="An existing Dask cluster, tcp://HOST:PORT (its workers must see --out); "
                    "default: a local cluster, one worker process per core.")
 @click.option("--workers", type=int, default=None,
-              help="Worker processes of the local cluster (default: all cores).")
+              help="Worker processes of the local cluster (default: all cores; 1: the "
+                   "sessions in this process, no cluster).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path),
               default=Path("myotact-power"), show_default=True,
               help="Output folder (resumed if it holds an interrupted sweep).")

@@ -18,7 +18,7 @@ import click
               help="Seed of the whole study (0 … 2**63−1).")
 @click.option("--workers", type=click.IntRange(min=0), default=None,
               help="Worker processes of the local Dask cluster (default: [study] workers = 0, "
-                   "all cores).")
+                   "all cores; 1: the sessions in this process, no cluster).")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="An existing Dask cluster, tcp://HOST:PORT, instead of a local one (its "
                    "workers must see --out).")

@@ -29,7 +29,7 @@ from myotact.config import Config
 from myotact.pipelines.finish import finish_study
 from myotact.study.progress import SessionProgress
 from myotact.study.recording import SessionReader
-from myotact.study.runner import (StudyError, check_run_args, dask_client, default_workers,
+from myotact.study.runner import (StudyError, check_run_args, default_workers, session_client,
                                   make_folder, parse_conditions, plan_study, run_jobs,
                                   terminate_raises)
 
@@ -225,7 +225,7 @@ def run_power(out_dir: str | Path = "myotact-power", *,
                 on_result(res)
                 bar.on_result(res)
 
-            with dask_client(workers, scheduler) as client:
+            with session_client(workers, scheduler) as client:
                 if scheduler:
                     bar.workers = max(1, len(client.scheduler_info().get("workers", {})))
                 run_jobs(jobs, client, on_event=bar.on_event, on_result=result, tick=bar.tick)

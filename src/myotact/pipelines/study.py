@@ -3,9 +3,10 @@
     from myotact.pipelines.study import run_study
     run = run_study("myotact-study", participants=16, trials=20, seed=0, workers=0)
 
-``workers = 0``: a ``LocalCluster`` with one worker process per core; ``scheduler``: an existing
-Dask cluster (its workers must see ``out_dir``, e.g. a shared file system); ``engine="inline"``:
-the sessions one after another in this process (no Dask; the benchmarks' baseline).
+``workers = 0``: a ``LocalCluster`` with one worker process per core; ``workers = 1`` (or 0 on a
+1-core machine): the sessions one after another in this process, no cluster; ``scheduler``: an
+existing Dask cluster (its workers must see ``out_dir``, e.g. a shared file system);
+``engine="inline"``: in this process whatever ``workers`` says (the benchmarks' baseline).
 """
 from __future__ import annotations
 
@@ -18,8 +19,8 @@ from myotact.config import Config
 from myotact.pipelines.finish import finish_study
 from myotact.study.progress import SessionProgress
 from myotact.study.recording import SessionReader
-from myotact.study.runner import (StudyError, check_run_args, dask_client, default_workers,
-                                  plan_study, run_jobs, terminate_raises)
+from myotact.study.runner import (StudyError, check_run_args, default_workers, plan_study,
+                                  run_jobs, session_client, terminate_raises)
 
 __all__ = ["run_study", "StudyError"]
 
@@ -65,7 +66,7 @@ def run_study(out_dir: str | Path = "myotact-study", *, participants: int | None
                 results = run_jobs(plan.jobs, None, on_event=bar.on_event,
                                    on_result=bar.on_result, tick=bar.tick)
             else:
-                with dask_client(w, scheduler) as client:
+                with session_client(w, scheduler) as client:
                     if scheduler:
                         n_workers = max(1, len(client.scheduler_info().get("workers", {})))
                         bar.workers = n_workers

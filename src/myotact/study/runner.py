@@ -49,6 +49,7 @@ from myotact.study.recording import SessionFileError, SessionReader
 
 __all__ = ["StudyError", "StudyInterrupted", "default_workers", "SessionJob", "StudyPlan",
            "plan_study", "parse_conditions", "check_run_args", "make_folder", "session_task", "run_jobs", "dask_client",
+           "session_client",
            "IMPLEMENTED_CONDITIONS", "PROGRESS_TOPIC", "TMP_DIR", "SEED_MAX",
            "assign_conditions"]
 
@@ -341,6 +342,19 @@ QUIET_CLUSTER = {
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.admin.system-monitor.interval": "5s",
 }
+
+
+@contextlib.contextmanager
+def session_client(workers: int | None = 0, scheduler: str | None = None) -> Iterator[Any]:
+    """What :func:`run_jobs` runs the sessions on: :func:`dask_client`'s client, or None — the
+    sessions one after another in this process — for one local worker (``workers`` 1, or 0 on
+    a 1-core machine): a cluster of one worker would add only its start, its background work
+    and the results' transfer (``benchmarks/bench_dask.py``)."""
+    if not scheduler and (int(workers) if workers else default_workers()) == 1:
+        yield None
+        return
+    with dask_client(workers, scheduler) as client:
+        yield client
 
 
 @contextlib.contextmanager
