@@ -388,3 +388,21 @@ def test_one_local_worker_runs_the_sessions_in_this_process(monkeypatch):
     with runner.session_client(2) as client:
         assert client == "client"
     assert started == [(1, "tcp://127.0.0.1:1"), (2, None)]
+
+
+def test_sessions_are_submitted_longest_expected_first():
+    """LongestFirst: every condition is started before any is known, then the condition whose
+    finished sessions were longest goes first; ties in the plan's order."""
+    from types import SimpleNamespace
+    from myotact.study.runner import LongestFirst
+    jobs = [SimpleNamespace(condition=c) for c in ("standard", "standard", "tactile",
+                                                   "tactile", "standard", "tactile")]
+    order = LongestFirst(jobs)
+    assert [order.take(), order.take()] == [0, 2]       # one of each condition first
+    order.finished(2, {"simulated_s": 900.0})           # tactile known; standard still not
+    assert order.take() == 1
+    order.finished(0, {"simulated_s": 1300.0})          # standard the longer
+    assert order.take() == 4
+    order.finished(1, {"simulated_s": 1100.0})          # standard's mean 1200 s > 900 s
+    assert order.expected_s("standard") == 1200.0
+    assert [order.take(), order.take()] == [3, 5] and order.left == 0

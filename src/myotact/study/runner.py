@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 import os
 import platform
 import shutil
@@ -49,7 +50,7 @@ from myotact.study.recording import SessionFileError, SessionReader
 
 __all__ = ["StudyError", "StudyInterrupted", "default_workers", "SessionJob", "StudyPlan",
            "plan_study", "parse_conditions", "check_run_args", "make_folder", "session_task", "run_jobs", "dask_client",
-           "session_client",
+           "session_client", "LongestFirst",
            "IMPLEMENTED_CONDITIONS", "PROGRESS_TOPIC", "TMP_DIR", "SEED_MAX",
            "assign_conditions"]
 
@@ -396,6 +397,45 @@ def dask_client(workers: int | None = 0, scheduler: str | None = None) -> Iterat
         cluster.close()
 
 
+class LongestFirst:
+    """The order in which :func:`run_jobs` submits sessions to a cluster: the longest expected
+    first (list scheduling's LPT rule), so that the study does not end with one long session
+    running alone while the other workers idle. A session's expected length is the mean
+    simulated time of the finished sessions of its condition (in this run); a condition with
+    none finished yet counts as the longest, the one with the fewest sessions started first (so
+    every condition is measured early); ties go in the plan's order. Which session runs when
+    changes no result (each draws only from its participant's seed)."""
+
+    def __init__(self, jobs: Sequence[SessionJob]):
+        self.jobs = list(jobs)
+        self.queue = list(range(len(self.jobs)))
+        self.started: dict[str, int] = {}
+        self.done: dict[str, list[float]] = {}
+
+    @property
+    def left(self) -> int:
+        return len(self.queue)
+
+    def expected_s(self, condition: str) -> float:
+        d = self.done.get(condition)
+        return sum(d) / len(d) if d else math.inf
+
+    def take(self) -> int:
+        """The next job's index (removed from the queue)."""
+        def key(i: int):
+            c = self.jobs[i].condition
+            return (-self.expected_s(c), self.started.get(c, 0), i)
+        i = min(self.queue, key=key)
+        self.queue.remove(i)
+        c = self.jobs[i].condition
+        self.started[c] = self.started.get(c, 0) + 1
+        return i
+
+    def finished(self, i: int, result: dict) -> None:
+        c = self.jobs[i].condition
+        self.done.setdefault(c, []).append(float(result.get("simulated_s", 0.0)))
+
+
 def run_jobs(jobs: Sequence[SessionJob], client: Any = None, *,
              on_event: Callable[[dict], None] | None = None,
              on_result: Callable[[dict], None] | None = None,
@@ -426,23 +466,36 @@ def run_jobs(jobs: Sequence[SessionJob], client: Any = None, *,
             if isinstance(msg, dict) and msg.get("token") == token:
                 on_event(msg)
         client.subscribe_topic(PROGRESS_TOPIC, handler)
-    futures = [client.submit(session_task, job, token, pure=False,
-                             key=f"myotact-session-{job.study or 'study'}-{job.participant}-"
-                                 f"{token}")
-               for job in jobs]
-    results: list[dict | None] = [None] * len(futures)
-    pending = dict(enumerate(futures))
+    from distributed import wait
+
+    order = LongestFirst(jobs)
+    results: list[dict | None] = [None] * len(jobs)
+    pending: dict[int, Any] = {}
+    slots, asked = 1, -math.inf
     try:
-        while pending:
+        while pending or order.left:
+            # as many sessions in flight as the cluster has threads (asked at most every 2 s),
+            # and one more queued at the scheduler (a freed worker starts at once); each the
+            # longest expected now
+            if order.left and time.monotonic() - asked > 2.0:
+                slots, asked = max(1, sum(client.nthreads().values())), time.monotonic()
+            while order.left and len(pending) < slots + 1:
+                i = order.take()
+                job = jobs[i]
+                pending[i] = client.submit(
+                    session_task, job, token, pure=False,
+                    key=f"myotact-session-{job.study or 'study'}-{job.participant}-{token}")
             for i in [i for i, f in pending.items() if f.done()]:
                 res = pending.pop(i).result()     # re-raises the task's error
                 results[i] = res
+                order.finished(i, res)
                 if on_result is not None:
                     on_result(res)
             if tick is not None:
                 tick()
             if pending:
-                time.sleep(poll_s)
+                with contextlib.suppress(TimeoutError):
+                    wait(list(pending.values()), timeout=poll_s, return_when="FIRST_COMPLETED")
     finally:
         if pending:
             client.cancel(list(pending.values()))
