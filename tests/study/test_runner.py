@@ -406,3 +406,25 @@ def test_sessions_are_submitted_longest_expected_first():
     order.finished(1, {"simulated_s": 1100.0})          # standard's mean 1200 s > 900 s
     assert order.expected_s("standard") == 1200.0
     assert [order.take(), order.take()] == [3, 5] and order.left == 0
+
+
+def test_a_second_run_on_a_folder_in_use_is_refused(tmp_path):
+    """folder_lock: while a run holds the folder, another (here a second lock of this process,
+    another open file) is a StudyError naming the process; released when the run ends."""
+    from myotact.study.runner import LOCK_FILE, StudyError, folder_lock
+    out = tmp_path / "s"
+    with folder_lock(out):
+        assert (out / LOCK_FILE).read_text().strip() == str(os.getpid())
+        with pytest.raises(StudyError, match=rf"in use by another run \(process {os.getpid()}\)"):
+            with folder_lock(out):
+                pass
+        res = CliRunner().invoke(study_cmd, ["--out", str(out), "--participants", "2",
+                                             "--trials", "1", "--quiet"])
+        assert res.exit_code != 0 and "in use by another run" in res.output, res.output
+        assert not (out / "sessions").exists() or not any((out / "sessions").iterdir())
+    with folder_lock(out):                              # released: taken again
+        pass
+    (tmp_path / "f").write_text("")
+    with pytest.raises(StudyError, match="not a folder"):
+        with folder_lock(tmp_path / "f"):
+            pass

@@ -30,8 +30,8 @@ from myotact.pipelines.finish import finish_study
 from myotact.study.progress import SessionProgress
 from myotact.study.recording import SessionReader
 from myotact.study.runner import (StudyError, check_run_args, default_workers, session_client,
-                                  make_folder, parse_conditions, plan_study, run_jobs,
-                                  terminate_raises)
+                                  folder_lock, make_folder, parse_conditions, plan_study,
+                                  run_jobs, terminate_raises)
 
 __all__ = ["run_power", "TESTS", "STUDIES_COLUMNS", "POWER_COLUMNS", "study_pvalues",
            "power_table", "parse_participants", "ALPHA"]
@@ -166,82 +166,83 @@ def run_power(out_dir: str | Path = "myotact-power", *,
                    studies=studies)
     out = Path(out_dir)
     make_folder(out, "studies")
-    _check_sweep(out, {"trials": int(trials), "conditions": list(conds),
-                       "permutations": int(permutations),
-                       "config": cfg.to_toml(comments=False)})
+    with folder_lock(out):                  # the folder's lock, for the whole sweep
+        _check_sweep(out, {"trials": int(trials), "conditions": list(conds),
+                           "permutations": int(permutations),
+                           "config": cfg.to_toml(comments=False)})
 
-    dirs = {(n, seed + j): out / "studies" / f"N{n}-S{seed + j}"
-            for n in ns for j in range(studies)}
-    finished: dict[tuple[int, int], Path] = {}
-    plans = {}
-    for key, d in dirs.items():
-        if (d / "stats.json").exists() or (d / "participants.csv").exists() and \
-                not (d / "sessions").exists():
-            finished[key] = d
-            continue
-        plans[key] = plan_study(d, participants=key[0], trials=trials, seed=key[1],
-                                conditions=conds, config=cfg, study=d.name)
-    for key, d in finished.items():
-        if not keep_sessions:
-            shutil.rmtree(d / "sessions", ignore_errors=True)
+        dirs = {(n, seed + j): out / "studies" / f"N{n}-S{seed + j}"
+                for n in ns for j in range(studies)}
+        finished: dict[tuple[int, int], Path] = {}
+        plans = {}
+        for key, d in dirs.items():
+            if (d / "stats.json").exists() or (d / "participants.csv").exists() and \
+                    not (d / "sessions").exists():
+                finished[key] = d
+                continue
+            plans[key] = plan_study(d, participants=key[0], trials=trials, seed=key[1],
+                                    conditions=conds, config=cfg, study=d.name)
+        for key, d in finished.items():
+            if not keep_sessions:
+                shutil.rmtree(d / "sessions", ignore_errors=True)
 
-    total = sum(n for n, _ in dirs)
-    done = sum(n for n, _ in finished) + sum(len(p.done) for p in plans.values())
-    known = [float(SessionReader(p).meta.get("simulated_s", 0.0))
-             for plan in plans.values() for p in plan.done]
-    left = {key: len(p.jobs) for key, p in plans.items()}
-    wall: dict[tuple[int, int], float] = {key: 0.0 for key in plans}
-    by_label = {p.out.name: key for key, p in plans.items()}
-    n_workers = default_workers() if not workers else int(workers)
-    versions: dict[str, str] | None = None
+        total = sum(n for n, _ in dirs)
+        done = sum(n for n, _ in finished) + sum(len(p.done) for p in plans.values())
+        known = [float(SessionReader(p).meta.get("simulated_s", 0.0))
+                 for plan in plans.values() for p in plan.done]
+        left = {key: len(p.jobs) for key, p in plans.items()}
+        wall: dict[tuple[int, int], float] = {key: 0.0 for key in plans}
+        by_label = {p.out.name: key for key, p in plans.items()}
+        n_workers = default_workers() if not workers else int(workers)
+        versions: dict[str, str] | None = None
 
-    def finish(key) -> None:
-        plan = plans[key]
-        finish_study(plan.out, seed=plan.seed, workers=n_workers, wall_s=wall[key],
-                     config=cfg, permutations=permutations, report=False,
-                     versions=versions, conditions=conds)
-        if not keep_sessions:
-            shutil.rmtree(plan.sessions, ignore_errors=True)
-        finished[key] = plan.out
+        def finish(key) -> None:
+            plan = plans[key]
+            finish_study(plan.out, seed=plan.seed, workers=n_workers, wall_s=wall[key],
+                         config=cfg, permutations=permutations, report=False,
+                         versions=versions, conditions=conds)
+            if not keep_sessions:
+                shutil.rmtree(plan.sessions, ignore_errors=True)
+            finished[key] = plan.out
 
-    def on_result(res: dict) -> None:
-        nonlocal versions
-        versions = versions or res["versions"]
-        key = by_label[res["study"]]
-        wall[key] += float(res["wall_s"])
-        left[key] -= 1
-        if left[key] == 0:
-            finish(key)
+        def on_result(res: dict) -> None:
+            nonlocal versions
+            versions = versions or res["versions"]
+            key = by_label[res["study"]]
+            wall[key] += float(res["wall_s"])
+            left[key] -= 1
+            if left[key] == 0:
+                finish(key)
 
-    jobs = [job for p in plans.values() for job in p.jobs]
-    for key in [k for k, n in left.items() if n == 0]:
-        finish(key)                      # all sessions were there: only the finishing was left
-    if jobs:
-        with terminate_raises(), SessionProgress(
-                total=total, done=done, trials=trials, workers=n_workers, config=cfg,
-                console=console, enabled=progress, interval_s=interval_s,
-                known_session_s=known) as bar:
-            def result(res: dict) -> None:
-                on_result(res)
-                bar.on_result(res)
+        jobs = [job for p in plans.values() for job in p.jobs]
+        for key in [k for k, n in left.items() if n == 0]:
+            finish(key)                      # all sessions were there: only the finishing was left
+        if jobs:
+            with terminate_raises(), SessionProgress(
+                    total=total, done=done, trials=trials, workers=n_workers, config=cfg,
+                    console=console, enabled=progress, interval_s=interval_s,
+                    known_session_s=known) as bar:
+                def result(res: dict) -> None:
+                    on_result(res)
+                    bar.on_result(res)
 
-            with session_client(workers, scheduler) as client:
-                if scheduler:
-                    bar.workers = max(1, len(client.scheduler_info().get("workers", {})))
-                run_jobs(jobs, client, on_event=bar.on_event, on_result=result, tick=bar.tick)
+                with session_client(workers, scheduler) as client:
+                    if scheduler:
+                        bar.workers = max(1, len(client.scheduler_info().get("workers", {})))
+                    run_jobs(jobs, client, on_event=bar.on_event, on_result=result, tick=bar.tick)
 
-    rows = []
-    for (n, s), d in sorted(dirs.items()):
-        try:
-            stats = json.loads((d / "stats.json").read_text())
-        except (OSError, ValueError):
-            stats = None                 # analyse failed for this study: p-values missing
-        p = study_pvalues(stats)
-        rows.append({"participants": n, "seed": s, **{f"{t}_p": p[t] for t in TESTS}})
-    table = pd.DataFrame(rows, columns=list(STUDIES_COLUMNS))
-    _write_csv(table, out / "studies.csv")
-    power = power_table(table)
-    _write_csv(power, out / "power.csv")
-    _plot(power, out / "power.png", f"{studies} simulated studies per N, {trials} trials, "
-          f"{' vs '.join(conds)}, seeds {seed}…{seed + studies - 1}")
-    return power
+        rows = []
+        for (n, s), d in sorted(dirs.items()):
+            try:
+                stats = json.loads((d / "stats.json").read_text())
+            except (OSError, ValueError):
+                stats = None                 # analyse failed for this study: p-values missing
+            p = study_pvalues(stats)
+            rows.append({"participants": n, "seed": s, **{f"{t}_p": p[t] for t in TESTS}})
+        table = pd.DataFrame(rows, columns=list(STUDIES_COLUMNS))
+        _write_csv(table, out / "studies.csv")
+        power = power_table(table)
+        _write_csv(power, out / "power.csv")
+        _plot(power, out / "power.png", f"{studies} simulated studies per N, {trials} trials, "
+              f"{' vs '.join(conds)}, seeds {seed}…{seed + studies - 1}")
+        return power

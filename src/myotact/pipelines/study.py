@@ -10,6 +10,7 @@ existing Dask cluster (its workers must see ``out_dir``, e.g. a shared file syst
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from pathlib import Path
@@ -51,35 +52,36 @@ def run_study(out_dir: str | Path = "myotact-study", *, participants: int | None
                    scheduler=scheduler)
     if engine not in ("dask", "inline"):
         raise ValueError(f"engine {engine!r}: expected 'dask' or 'inline'")
-    plan = plan_study(out_dir, participants=participants, trials=trials, seed=seed,
-                      conditions=conditions, config=cfg)
-    known = [float(SessionReader(p).meta.get("simulated_s", 0.0)) for p in plan.done]
-    versions = None
-    previous = _previous_run(plan.out)
-    n_workers = 1 if engine == "inline" else (default_workers() if not w else int(w))
-    if plan.jobs:
-        with terminate_raises(), SessionProgress(
-                total=plan.participants, done=len(plan.done), trials=plan.trials,
-                workers=n_workers, config=plan.config, console=console, enabled=progress,
-                interval_s=interval_s, known_session_s=known) as bar:
-            if engine == "inline":
-                results = run_jobs(plan.jobs, None, on_event=bar.on_event,
-                                   on_result=bar.on_result, tick=bar.tick)
-            else:
-                with session_client(w, scheduler) as client:
-                    if scheduler:
-                        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
-                        bar.workers = n_workers
-                    results = run_jobs(plan.jobs, client, on_event=bar.on_event,
+    with contextlib.ExitStack() as hold:      # the folder's lock, for the whole run
+        plan = plan_study(out_dir, participants=participants, trials=trials, seed=seed,
+                          conditions=conditions, config=cfg, hold=hold)
+        known = [float(SessionReader(p).meta.get("simulated_s", 0.0)) for p in plan.done]
+        versions = None
+        previous = _previous_run(plan.out)
+        n_workers = 1 if engine == "inline" else (default_workers() if not w else int(w))
+        if plan.jobs:
+            with terminate_raises(), SessionProgress(
+                    total=plan.participants, done=len(plan.done), trials=plan.trials,
+                    workers=n_workers, config=plan.config, console=console, enabled=progress,
+                    interval_s=interval_s, known_session_s=known) as bar:
+                if engine == "inline":
+                    results = run_jobs(plan.jobs, None, on_event=bar.on_event,
                                        on_result=bar.on_result, tick=bar.tick)
-        versions = results[0]["versions"] if results else None
-        wall_s = time.perf_counter() - wall0
-    elif previous is not None and isinstance(previous.get("wall_s"), (int, float)):
-        wall_s = float(previous["wall_s"])     # a finished study: keep the run that made it
-        n_workers = int(previous.get("workers", n_workers))
-        versions = previous.get("versions")
-    else:
-        wall_s = time.perf_counter() - wall0
-    return finish_study(plan.out, seed=seed, workers=n_workers, wall_s=wall_s, config=cfg,
-                        permutations=permutations, report=report, versions=versions,
-                        conditions=plan.conditions)
+                else:
+                    with session_client(w, scheduler) as client:
+                        if scheduler:
+                            n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+                            bar.workers = n_workers
+                        results = run_jobs(plan.jobs, client, on_event=bar.on_event,
+                                           on_result=bar.on_result, tick=bar.tick)
+            versions = results[0]["versions"] if results else None
+            wall_s = time.perf_counter() - wall0
+        elif previous is not None and isinstance(previous.get("wall_s"), (int, float)):
+            wall_s = float(previous["wall_s"])     # a finished study: keep the run that made it
+            n_workers = int(previous.get("workers", n_workers))
+            versions = previous.get("versions")
+        else:
+            wall_s = time.perf_counter() - wall0
+        return finish_study(plan.out, seed=seed, workers=n_workers, wall_s=wall_s, config=cfg,
+                            permutations=permutations, report=report, versions=versions,
+                            conditions=plan.conditions)

@@ -49,8 +49,8 @@ from myotact.study.protocol import run_session
 from myotact.study.recording import SessionFileError, SessionReader
 
 __all__ = ["StudyError", "StudyInterrupted", "default_workers", "SessionJob", "StudyPlan",
-           "plan_study", "parse_conditions", "check_run_args", "make_folder", "session_task", "run_jobs", "dask_client",
-           "session_client", "LongestFirst",
+           "plan_study", "parse_conditions", "check_run_args", "make_folder", "session_task",
+           "run_jobs", "dask_client", "session_client", "LongestFirst", "folder_lock", "LOCK_FILE",
            "IMPLEMENTED_CONDITIONS", "PROGRESS_TOPIC", "TMP_DIR", "SEED_MAX",
            "assign_conditions"]
 
@@ -210,12 +210,55 @@ def make_folder(out: Path, sub: str) -> Path:
     return out / sub
 
 
+#: The advisory lock a run holds on its folder (``--out``).
+LOCK_FILE = ".myotact.lock"
+
+
+@contextlib.contextmanager
+def folder_lock(out: str | Path) -> Iterator[Path]:
+    """Hold ``out/.myotact.lock`` while a run uses the folder (created if needed): a second run
+    on the same folder is a :class:`StudyError` naming the process that holds it, instead of
+    clearing the first run's sessions in progress. An advisory ``flock``, released when the
+    process ends however it ends (``kill -9`` too); no lock where ``fcntl`` is missing."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise StudyError(f"--out {out}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        f = open(out / LOCK_FILE, "a+")
+    except OSError as exc:
+        raise StudyError(f"--out {out}: cannot create {out / LOCK_FILE}: {exc.strerror}") from None
+    try:
+        try:
+            import fcntl
+        except ImportError:               # pragma: no cover - not POSIX
+            fcntl = None
+        if fcntl is not None:
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                f.seek(0)
+                who = f.read().strip() or "?"
+                raise StudyError(f"--out {out}: in use by another run (process {who}); wait for "
+                                 "it to end, or use another --out") from None
+            f.seek(0)
+            f.truncate()
+            f.write(f"{os.getpid()}\n")
+            f.flush()
+        yield out
+    finally:
+        f.close()                         # closing releases the lock
+
+
 def plan_study(out_dir: str | Path, *, participants: int | None = None,
                trials: int | None = None, seed: int = 0,
                conditions: str | Sequence[str] = ("standard", "tactile"),
-               config: Config | None = None, study: str = "") -> StudyPlan:
+               config: Config | None = None, study: str = "",
+               hold: contextlib.ExitStack | None = None) -> StudyPlan:
     """The sessions a study in ``out_dir`` still needs (resume), after checking the arguments
-    and the sessions already there. Creates ``out_dir/sessions`` and clears its ``.tmp``."""
+    and the sessions already there. Creates ``out_dir/sessions`` and clears its ``.tmp``;
+    with ``hold`` (the run's ``ExitStack``) first takes :func:`folder_lock` on ``out_dir``
+    into it."""
     cfg = config if config is not None else Config.default()
     sc = cfg.study
     conds = parse_conditions(conditions)
@@ -229,6 +272,8 @@ def plan_study(out_dir: str | Path, *, participants: int | None = None,
     check_run_args(trials=n_trials, seed=seed)
     out = Path(out_dir)
     sessions = make_folder(out, "sessions")
+    if hold is not None:                  # the run's lock, before the resume clears .tmp
+        hold.enter_context(folder_lock(out))
     failed = parse_failed_sensors(sc.failed_sensors)
     run_cfg = cfg.replace(study={"participants": n, "trials": n_trials})
     config_text = run_cfg.to_toml(comments=False)
