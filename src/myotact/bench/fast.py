@@ -178,6 +178,25 @@ def wrist_free(p0, p1, p2, sd, mocap, K, J):
     return False
 
 
+@njit(cache=True, nogil=True)
+def _weld_rows(efc_id, efc_type, nefc, J):
+    """``(count, first, second, third)`` of the weld's equality rows among the ``nefc``."""
+    weld = J[WELD_ID]
+    eq = J[EQ_TYPE]
+    n = 0
+    r0 = r1 = r2 = 0
+    for r in range(nefc):
+        if efc_type[r] == eq and efc_id[r] == weld:
+            if n == 0:
+                r0 = r
+            elif n == 1:
+                r1 = r
+            elif n == 2:
+                r2 = r
+            n += 1
+    return n, r0, r1, r2
+
+
 @njit(types.void(_F8, _F8, _F8, _A8, _M8, _A8, _A32, _A32, _I8, _A8, _AI), cache=True,
       nogil=True)
 def wrist_limited(p0, p1, p2, sd, mocap, efc_force, efc_id, efc_type, nefc, K, J):
@@ -197,17 +216,7 @@ def wrist_limited(p0, p1, p2, sd, mocap, efc_force, efc_id, efc_type, nefc, K, J
     if j + 3 <= nefc and efc_id[j] == weld and efc_type[j] == eq:
         f0, f1, f2 = efc_force[j], efc_force[j + 1], efc_force[j + 2]
     else:
-        n = 0
-        r0 = r1 = r2 = 0
-        for r in range(nefc):
-            if efc_type[r] == eq and efc_id[r] == weld:
-                if n == 0:
-                    r0 = r
-                elif n == 1:
-                    r1 = r
-                elif n == 2:
-                    r2 = r
-                n += 1
+        n, r0, r1, r2 = _weld_rows(efc_id, efc_type, nefc, J)
         if n >= 3:
             J[WELD_ROW] = r0
             f0, f1, f2 = efc_force[r0], efc_force[r1], efc_force[r2]
@@ -247,17 +256,7 @@ def _weld_force(efc_force, efc_id, efc_type, nefc, J):
     j = J[WELD_ROW]
     if j + 3 <= nefc and efc_type[j] == eq and efc_id[j] == weld and efc_id[j + 2] == weld:
         return efc_force[j], efc_force[j + 1], efc_force[j + 2]
-    n = 0
-    r0 = r1 = r2 = 0
-    for r in range(nefc):
-        if efc_type[r] == eq and efc_id[r] == weld:
-            if n == 0:
-                r0 = r
-            elif n == 1:
-                r1 = r
-            elif n == 2:
-                r2 = r
-            n += 1
+    n, r0, r1, r2 = _weld_rows(efc_id, efc_type, nefc, J)
     if n < 3:
         return 0.0, 0.0, 0.0
     J[WELD_ROW] = r0

@@ -186,11 +186,7 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
         act = participant.act(pr, v[0], v[1], v[2], v[3], trial_over=False)
         gaze_now = act.gaze_on_target
         phases.append((t, int(policy.phase)))
-        if act.rezero and k >= 2000:
-            env = EnvelopeFilter(cfg).process(np.column_stack(
-                (emg_f[k - 2000:k], emg_x[k - 2000:k])))[1000:]
-            controller.rezero(env)
-            rezeros += 1
+        rezeros += _rezero(act, controller, emg_f, emg_x, k)
         k0 = k
         k, success = loop.period(k, min(period, n_max - k), act, synth, period)
         gaze[k0:k] = gaze_now
@@ -205,11 +201,7 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
             bench.set_wrist_target(act.wrist_pos, act.wrist_quat)
             gaze_now = act.gaze_on_target
             phases.append((t, int(policy.phase)))
-            if act.rezero and k >= 2000:
-                env = EnvelopeFilter(cfg).process(np.column_stack(
-                    (emg_f[k - 2000:k], emg_x[k - 2000:k])))[1000:]
-                controller.rezero(env)
-                rezeros += 1
+            rezeros += _rezero(act, controller, emg_f, emg_x, k)
             block = participant.emg_block(period)
             if compiled:                   # the period's ticks in one compiled call
                 k0 = k
@@ -287,6 +279,18 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
                "events": list(participant.policy.events),
                "grasps": list(participant.policy.grasps),
                "exploration_s": _exploration_s(phases, period * TICK_S)})
+
+
+def _rezero(act, controller, emg_f, emg_x, k: int) -> int:
+    """The participant asked to re-zero (at the re-zero position, relaxed): the controller's
+    offsets from the envelopes of the last second of a 2 s window of the recorded sEMG. 1 when
+    done, else 0."""
+    if not (act.rezero and k >= 2000):
+        return 0
+    env = EnvelopeFilter(controller.config).process(np.column_stack(
+        (emg_f[k - 2000:k], emg_x[k - 2000:k])))[1000:]
+    controller.rezero(env)
+    return 1
 
 
 def _exploration_s(phases, period_s: float) -> float:
