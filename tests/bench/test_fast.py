@@ -284,6 +284,7 @@ def test_the_proprioception_and_target_kernels_are_the_reference_methods(wrist_f
     assert_same_physics(ref, fast, "targets by the kernel")
     assert stalled > 5 and force > 5                   # the grasp stalled, the push was felt
     d = fast.data
+    before = (d.mocap_pos.copy(), d.mocap_quat.copy(), fast._K.copy(), fast._J.copy())
     for bad, code in (([math.nan, 0.0, 0.3, 1.0, 0.0, 0.0, 0.0], 1),
                       ([0.0, 11.0, 0.3, 1.0, 0.0, 0.0, 0.0], 1),
                       ([0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.0], 2),
@@ -291,3 +292,5 @@ def test_the_proprioception_and_target_kernels_are_the_reference_methods(wrist_f
         assert kernels.wrist_target(np.array(bad), d.sensordata, d.mocap_pos, d.mocap_quat,
                                     d.efc_force, d.efc_id, d.efc_type, d.nefc, fast._K,
                                     fast._J) == code
+    after = (d.mocap_pos, d.mocap_quat, fast._K, fast._J)   # refused: nothing written
+    assert all(np.array_equal(a, b) for a, b in zip(before, after))

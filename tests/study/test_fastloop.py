@@ -157,10 +157,11 @@ def test_a_limit_inside_a_period_leaves_the_synthesiser_as_the_reference_does():
     assert len(calls) >= 950                         # the compiled trials took the fused period
 
 
-@pytest.mark.parametrize("bad", ["target", "quaternion", "intent"])
+@pytest.mark.parametrize("bad", ["target", "quaternion", "intent", "short target"])
 def test_a_bad_action_raises_the_reference_error(bad):
-    """An action the bench or the synthesiser rejects: the fused period runs nothing of it and
-    the reference's own steps raise their error (the same message on either path)."""
+    """An action the bench or the synthesiser rejects (or that is not 3 + 4 numbers): the fused
+    period runs nothing of it and the reference's own steps raise their error (the same
+    message on either path)."""
     messages = []
     for compiled in (False, True):
         p, bench, ctrl = _setup(0, 3, compiled)
@@ -173,6 +174,8 @@ def test_a_bad_action_raises_the_reference_error(bad):
                     out.wrist_pos = out.wrist_pos + np.array([np.nan, 0.0, 0.0])
                 elif bad == "quaternion":
                     out.wrist_quat = np.zeros(4)
+                elif bad == "short target":
+                    out.wrist_pos = out.wrist_pos[:2]
                 else:
                     out.flexor = math.inf
             return out
@@ -182,4 +185,4 @@ def test_a_bad_action_raises_the_reference_error(bad):
         messages.append(str(e.value))
     assert messages[0] == messages[1]
     assert {"target": "wrist target position", "quaternion": "quaternion",
-            "intent": "not finite"}[bad] in messages[0]
+            "intent": "not finite", "short target": "values to unpack"}[bad] in messages[0]

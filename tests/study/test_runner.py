@@ -428,3 +428,28 @@ def test_a_second_run_on_a_folder_in_use_is_refused(tmp_path):
     with pytest.raises(StudyError, match="not a folder"):
         with folder_lock(tmp_path / "f"):
             pass
+
+
+@needs_sim
+def test_in_this_process_the_progress_is_ticked_at_every_report(tmp_path):
+    """run_jobs without a cluster: tick() at each progress event (calibration, every practice
+    and recorded trial), so that the bar and its time left move during a session."""
+    from myotact.study.runner import plan_study, run_jobs
+    cfg, _ = tiny_config(tmp_path)
+    plan = plan_study(tmp_path / "s", participants=2, trials=2, seed=3, config=cfg)
+    events, ticks = [], []
+    run_jobs(plan.jobs[:1], None, on_event=events.append, tick=lambda: ticks.append(1))
+    assert len(events) >= 3 and len(ticks) == len(events) + 1     # and once after the session
+
+
+def test_a_file_system_without_locks_warns_and_runs(tmp_path, monkeypatch):
+    import errno
+    import fcntl
+    from myotact.study.runner import folder_lock
+
+    def refuse(*a):
+        raise OSError(errno.ENOLCK, "No locks available")
+    monkeypatch.setattr(fcntl, "flock", refuse)
+    with pytest.warns(RuntimeWarning, match="cannot lock .*No locks available"):
+        with folder_lock(tmp_path / "s"):
+            pass

@@ -287,12 +287,16 @@ def proprio(sd, K, J, efc_force, efc_id, efc_type, nefc, out, o):
 def wrist_target(w, sd, mocap, mquat, efc_force, efc_id, efc_type, nefc, K, J):
     """``Bench.set_wrist_target`` with the position ``w[0:3]`` and the quaternion ``w[3:7]``:
     the arm's force limit (:func:`wrist_free`, :func:`wrist_limited`) into ``mocap[0]``, the
-    normalised quaternion into ``mquat[0]``. Returns 0; 1 (nothing written) for a position
-    not within 10 m, 2 for a quaternion that is not finite and non-zero (the position
-    written, as the reference does before it raises)."""
+    normalised quaternion into ``mquat[0]``. Returns 0; with nothing written, 1 for a position
+    not within 10 m, 2 for a quaternion that is not finite and non-zero (the caller then runs
+    the reference, which raises)."""
     p0, p1, p2 = w[0], w[1], w[2]
     if not (-10.0 < p0 < 10.0 and -10.0 < p1 < 10.0 and -10.0 < p2 < 10.0):
         return 1
+    qw, qx, qy, qz = w[3], w[4], w[5], w[6]
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    if not (n > 1e-9 and math.isfinite(n)):
+        return 2
     if K[WF_MAX] > 0.0:
         if not wrist_free(p0, p1, p2, sd, mocap, K, J):
             wrist_limited(p0, p1, p2, sd, mocap, efc_force, efc_id, efc_type, nefc, K, J)
@@ -300,10 +304,6 @@ def wrist_target(w, sd, mocap, mquat, efc_force, efc_id, efc_type, nefc, K, J):
         mocap[0, 0] = p0
         mocap[0, 1] = p1
         mocap[0, 2] = p2
-    qw, qx, qy, qz = w[3], w[4], w[5], w[6]
-    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    if not (n > 1e-9 and math.isfinite(n)):
-        return 2
     mquat[0, 0] = qw / n
     mquat[0, 1] = qx / n
     mquat[0, 2] = qy / n

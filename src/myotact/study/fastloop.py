@@ -6,8 +6,10 @@ the controller's tick (:class:`~myotact.control.fast.FastController`), the motor
 (:func:`myotact.bench.fast.motor`), MuJoCo's own ``mj_step`` (called from compiled code through
 the wheel's shared library, :func:`myotact.bench.fast.call_step`), the recording of every signal
 and the :class:`~myotact.study.scoring.TrialScorer`'s update. :func:`run_ticks` runs them for up
-to ``n`` ticks and stops early at the experimenter's button (success). The participant's
-perception and decision, the wrist target and the sEMG synthesis stay in Python, once per period.
+to ``n`` ticks and stops early at the experimenter's button (success). Around the participant's
+perception and decision, which stay in Python, two more calls per period: :func:`sense` reads
+the percepts (the tactor window, the proprioception), :func:`run_period` sets the wrist target,
+synthesises the period's sEMG and runs its ticks (:meth:`CompiledTicks.period`).
 
 It is the same arithmetic in the same order as the Python loop of
 :func:`myotact.study.trial.run_trial` with :class:`~myotact.control.Controller` and
@@ -288,10 +290,11 @@ def run_period(step, k, n, n_emg, wt, u_f, u_x, ES, EI, EC, ebuf, ez, edec, emg,
     """One policy period after the decision: the wrist target ``wt`` (position, quaternion:
     :func:`myotact.bench.fast.wrist_target`), the period's sEMG of the intents ``u_f``, ``u_x``
     (``n_emg`` ≥ ``n`` samples: :func:`myotact.participants.emg.block_kernel` into ``emg``),
-    then :func:`run_ticks` of ``n`` ticks. Returns what ``run_ticks`` returns, or — with nothing done — ``NEED_NOISE``
-    (the bench's noise block ends within the period), ``NEED_ROWS`` (the synthesiser's rows
-    do not cover it), ``BAD_TARGET`` or ``BAD_INTENT`` (the caller runs the Python steps,
-    which refill, or raise the reference's error)."""
+    then :func:`run_ticks` of ``n`` ticks. Returns what ``run_ticks`` returns, or — with
+    nothing done — ``NEED_NOISE`` (the bench's noise block ends within the period: the caller
+    runs the reference's steps), ``NEED_ROWS`` (the synthesiser's rows do not cover it: the
+    caller refills them and calls again), ``BAD_TARGET`` or ``BAD_INTENT`` (the caller runs
+    the reference's steps, which raise its error)."""
     if kn + n > noise.shape[0] // 2:
         return k, kn, t, NEED_NOISE
     if not _em.rows_cover(n_emg, EI, EC, ebuf, ez, edec):
@@ -401,20 +404,25 @@ class CompiledTicks:
         if self._emg.shape[0] < n_emg:
             self._emg = np.zeros((n_emg, 2))
         wt = self._wt
-        wt[0:3] = action.wrist_pos
-        wt[3:7] = action.wrist_quat
-        u_f, u_x = action.flexor, action.extensor
         d = self.data
         eargs = synth.kernel_arrays()      # current: a refill rebinds the synthesiser's rows
-        while True:
+        try:
+            wt[0:3] = action.wrist_pos
+            wt[3:7] = action.wrist_quat    # None → NaN: the reference's call takes it
+            u_f, u_x = float(action.flexor), float(action.extensor)
+        except (TypeError, ValueError):    # not 3 + 4 numbers: the reference's calls say so
+            st = BAD_TARGET
+        else:
+            st = NEED_ROWS
+        while st == NEED_ROWS:
             k1, kn, t1, st = run_period(_bf.MJ_STEP_ADDRESS, k, n, n_emg, wt, u_f, u_x, *eargs,
                                         self._emg, self._mocap, self._mquat, *efc, d.time,
                                         self.dt, *self.args, self.bench._noise_a, self.bench._k,
                                         *self.state)
-            if st != NEED_ROWS:
-                break
-            eargs = synth.kernel_args(n_emg)
+            if st == NEED_ROWS:            # refill the synthesiser's rows, then run it
+                eargs = synth.kernel_args(n_emg)
         if st <= NEED_NOISE:
+            u_f, u_x = action.flexor, action.extensor
             self.bench.set_wrist_target(action.wrist_pos, action.wrist_quat)
             return self.run(k, n, synth.synthesise(u_f, u_x, n_emg))
         return self._after(k1, kn, t1, st)

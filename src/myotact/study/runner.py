@@ -219,7 +219,8 @@ def folder_lock(out: str | Path) -> Iterator[Path]:
     """Hold ``out/.myotact.lock`` while a run uses the folder (created if needed): a second run
     on the same folder is a :class:`StudyError` naming the process that holds it, instead of
     clearing the first run's sessions in progress. An advisory ``flock``, released when the
-    process ends however it ends (``kill -9`` too); no lock where ``fcntl`` is missing."""
+    process ends however it ends (``kill -9`` too); no lock where ``fcntl`` is missing, and a
+    warning where the file system refuses locks."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise StudyError(f"--out {out}: exists and is not a folder")
@@ -241,10 +242,15 @@ def folder_lock(out: str | Path) -> Iterator[Path]:
                 who = f.read().strip() or "?"
                 raise StudyError(f"--out {out}: in use by another run (process {who}); wait for "
                                  "it to end, or use another --out") from None
-            f.seek(0)
-            f.truncate()
-            f.write(f"{os.getpid()}\n")
-            f.flush()
+            except OSError as exc:        # a file system without locks (some NFS, FUSE, Lustre)
+                warnings.warn(f"--out {out}: the file system cannot lock {LOCK_FILE} "
+                              f"({exc.strerror}); a second run on this folder would not be "
+                              "refused", RuntimeWarning, stacklevel=3)
+            else:
+                f.seek(0)
+                f.truncate()
+                f.write(f"{os.getpid()}\n")
+                f.flush()
         yield out
     finally:
         f.close()                         # closing releases the lock
@@ -489,15 +495,21 @@ def run_jobs(jobs: Sequence[SessionJob], client: Any = None, *,
     the results of :func:`session_task` in the order of ``jobs``.
 
     ``on_event(msg)``: each progress event (any thread); ``on_result(result)``: each finished
-    session (this thread); ``tick()``: every ``poll_s`` while waiting. A task whose worker dies
+    session (this thread); ``tick()``: every ``poll_s`` while waiting (in this process: at each
+    progress event, after the calibration and after every trial). A task whose worker dies
     is re-run by Dask on another worker; a task that raises stops the run (the error is raised
     here after the other tasks are cancelled).
     """
     token = uuid.uuid4().hex[:12]
     if client is None:
+        def progress(msg: dict) -> None:   # in this process: the bar redrawn at each report
+            if on_event is not None:
+                on_event(msg)
+            if tick is not None:
+                tick()
         out = []
         for job in jobs:
-            res = session_task(job, token, on_progress=on_event)
+            res = session_task(job, token, on_progress=progress)
             if on_result is not None:
                 on_result(res)
             out.append(res)
@@ -519,12 +531,12 @@ def run_jobs(jobs: Sequence[SessionJob], client: Any = None, *,
     slots, asked = 1, -math.inf
     try:
         while pending or order.left:
-            # as many sessions in flight as the cluster has threads (asked at most every 2 s),
-            # and one more queued at the scheduler (a freed worker starts at once); each the
-            # longest expected now
+            # twice as many sessions in flight as the cluster has threads (asked at most every
+            # 2 s): a freed worker starts at once, even while on_result finishes a study here,
+            # and an adaptive cluster sees work to scale to; each the longest expected now
             if order.left and time.monotonic() - asked > 2.0:
                 slots, asked = max(1, sum(client.nthreads().values())), time.monotonic()
-            while order.left and len(pending) < slots + 1:
+            while order.left and len(pending) < 2 * slots:
                 i = order.take()
                 job = jobs[i]
                 pending[i] = client.submit(

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from myotact.bench import Bench
 from myotact.control import CalibrationError, EnvelopeFilter, TactorSynth, calibrate
 from myotact.control.fast import FastController
 from myotact.devices.bench import BenchDevice
@@ -175,8 +176,13 @@ def run_trial(participant, bench, controller, *, limit_s: float = 60.0,
     if compiled:
         loop = fastloop.CompiledTicks(bench, controller, scorer, rec, side, fast, slow, rows, tap, near)
     # the fused period: percepts in one compiled call, then target, sEMG and ticks in another
-    fused = (compiled and isinstance(getattr(participant, "emg", None), EmgSynth)
-             and getattr(type(participant), "emg_block", None) is Participant.emg_block)
+    # (taken only where it is what the calls it replaces would do: the participant's and the
+    # bench's own methods, not overridden on the class or the instance)
+    fused = (compiled and type(getattr(participant, "emg", None)) is EmgSynth
+             and getattr(type(participant), "emg_block", None) is Participant.emg_block
+             and "emg_block" not in vars(participant)
+             and all(getattr(type(bench), m) is getattr(Bench, m) and m not in vars(bench)
+                     for m in ("proprioception", "set_wrist_target")))
     synth = participant.emg if fused else None
     while fused and k < n_max:
         t = k * TICK_S
