@@ -186,3 +186,24 @@ def test_a_bad_action_raises_the_reference_error(bad):
     assert messages[0] == messages[1]
     assert {"target": "wrist target position", "quaternion": "quaternion",
             "intent": "not finite", "short target": "values to unpack"}[bad] in messages[0]
+
+
+def test_the_kernels_cache_is_flushed_when_a_kernel_they_call_changes(monkeypatch):
+    """numba keys a cached kernel on its own file: after an edit of bench/fast.py (here: a
+    stamp that no longer matches), fastloop's kernels that compile it in are flushed; with
+    the stamp current, nothing is."""
+    from pathlib import Path
+    stamp = Path(fastloop.run_ticks._cache.cache_path) / fastloop.STAMP
+    if not stamp.exists():
+        pytest.skip("numba's cache is not writable here")
+    assert fastloop.refresh_cache() is False
+    flushed = []
+    for kernel in fastloop._CALLERS:
+        monkeypatch.setattr(kernel._cache, "flush", lambda k=kernel: flushed.append(k))
+    current = stamp.read_text()
+    stamp.write_text("sources of an older bench/fast.py")
+    try:
+        assert fastloop.refresh_cache() is True
+        assert flushed == list(fastloop._CALLERS) and stamp.read_text() == current
+    finally:
+        stamp.write_text(current)

@@ -22,7 +22,9 @@ deques) are arrays; :func:`scorer_arrays` builds them from a :class:`TrialScorer
 """
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -307,6 +309,37 @@ def run_period(step, k, n, n_emg, wt, u_f, u_x, ES, EI, EC, ebuf, ez, edec, emg,
     return run_ticks(step, k, n, emg, t, dt, tick_s, near, m_ptr, d_ptr, sd, noise, kn, K, J, F,
                      I, ctrl, act, qpos, rec, side, fast, slow, rows, i_opos, i_p, strip, G, S,
                      RN, RO)
+
+
+#: the kernels of this module whose machine code includes kernels of other modules
+_CALLERS = (run_ticks, run_period, sense)
+#: the stamp, beside numba's cache, of the other modules' sources those were compiled with
+STAMP = "fastloop.callees"
+
+
+def refresh_cache() -> bool:
+    """numba keys a cached kernel on its own file only, but :func:`run_ticks`, :func:`run_period`
+    and :func:`sense` compile in kernels of ``bench.fast``, ``control.fast`` and
+    ``participants.emg``: when one of those files changed since the cache was written (a
+    SHA-256 of their sources, kept in :data:`STAMP` beside the cache), their cache is flushed
+    so that they are compiled again. Called at import; True when it flushed."""
+    h = hashlib.sha256()
+    for mod in (_bf, _cf, _em):
+        h.update(Path(mod.__file__).read_bytes())
+    digest = h.hexdigest()
+    try:
+        stamp = Path(run_ticks._cache.cache_path) / STAMP
+        if stamp.exists() and stamp.read_text() == digest:
+            return False
+        for kernel in _CALLERS:
+            kernel._cache.flush()
+        stamp.write_text(digest)
+    except (AttributeError, OSError):     # another numba's cache layout, or not writable
+        return False
+    return True
+
+
+refresh_cache()
 
 
 class SensorTap:

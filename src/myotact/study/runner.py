@@ -531,12 +531,13 @@ def run_jobs(jobs: Sequence[SessionJob], client: Any = None, *,
     slots, asked = 1, -math.inf
     try:
         while pending or order.left:
-            # twice as many sessions in flight as the cluster has threads (asked at most every
-            # 2 s): a freed worker starts at once, even while on_result finishes a study here,
-            # and an adaptive cluster sees work to scale to; each the longest expected now
+            # half as many sessions again in flight as the cluster has threads, at least one
+            # more (threads asked at most every 2 s): a freed worker starts at once, even while
+            # on_result finishes a study here, and an adaptive cluster sees work to scale to;
+            # each the longest expected when submitted (a deeper queue decides earlier)
             if order.left and time.monotonic() - asked > 2.0:
                 slots, asked = max(1, sum(client.nthreads().values())), time.monotonic()
-            while order.left and len(pending) < 2 * slots:
+            while order.left and len(pending) < slots + max(1, slots // 2):
                 i = order.take()
                 job = jobs[i]
                 pending[i] = client.submit(
