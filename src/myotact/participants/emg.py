@@ -243,11 +243,6 @@ class EmgSynth:
         """``(S, I, C, noise rows, drift deviates, decay table)`` as they are (no refill)."""
         return self._S, self._I, self._C, self._buf, self._zdrift, self._dec
 
-    def rows_ready(self, n: int) -> bool:
-        """True when the next ``n`` samples need no refill of the noise rows, the drift's
-        deviates or the decay table (then :meth:`kernel_args`' arrays are current)."""
-        return rows_cover(n, self._I, self._C, self._buf, self._zdrift, self._dec)
-
     def synthesise(self, intent_flexor: float, intent_extensor: float, n: int) -> np.ndarray:
         """The next ``n`` samples (V) of (flexor, extensor) electrode output."""
         u_f, u_x = float(intent_flexor), float(intent_extensor)

@@ -36,8 +36,8 @@ from myotact.participants import emg as _em
 from myotact.signals import TICK_S
 from myotact.study.scoring import SCORE_LIFTED, SCORE_NEAR, SCORE_PLACED, TrialScorer
 
-__all__ = ["AVAILABLE", "REC_FIELDS", "CompiledTicks", "SensorTap", "run_ticks", "run_period", "sense",
-           "scorer_arrays", "scorer_result", "tactor_window"]
+__all__ = ["AVAILABLE", "REC_FIELDS", "CompiledTicks", "SensorTap", "run_ticks", "run_period",
+           "sense", "scorer_arrays", "scorer_result", "tactor_window", "refresh_cache"]
 
 #: the per-tick float records, rows of one (len(REC_FIELDS), n) array, in this order
 REC_FIELDS = ("emg_flexor", "emg_extensor", "s_flexor", "s_extensor", "u_close", "u_open",

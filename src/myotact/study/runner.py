@@ -200,7 +200,8 @@ def check_run_args(*, trials: int, seed: int, workers: int | None = None,
 
 
 def make_folder(out: Path, sub: str) -> Path:
-    """``out/sub`` created (with ``out``), or a StudyError naming ``--out``."""
+    """``out/sub`` created (with ``out``; ``sub`` "" for ``out`` itself), or a StudyError naming
+    ``--out``."""
     if out.exists() and not out.is_dir():
         raise StudyError(f"--out {out}: exists and is not a folder")
     try:
@@ -221,11 +222,8 @@ def folder_lock(out: str | Path) -> Iterator[Path]:
     clearing the first run's sessions in progress. An advisory ``flock``, released when the
     process ends however it ends (``kill -9`` too); no lock where ``fcntl`` is missing, and a
     warning where the file system refuses locks."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise StudyError(f"--out {out}: exists and is not a folder")
+    out = make_folder(Path(out), "")
     try:
-        out.mkdir(parents=True, exist_ok=True)
         f = open(out / LOCK_FILE, "a+")
     except OSError as exc:
         raise StudyError(f"--out {out}: cannot create {out / LOCK_FILE}: {exc.strerror}") from None
